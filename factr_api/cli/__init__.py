@@ -1,0 +1,1 @@
+"""The `factr` command line."""

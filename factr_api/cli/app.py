@@ -1,0 +1,73 @@
+"""The `factr` command. Each verb lives in `factr_api/cli/commands/<verb>.py` with a `register(app)` function,
+discovered here, so a new verb is a new file."""
+
+from __future__ import annotations
+
+import importlib
+import os
+import pkgutil
+import sys
+
+import typer
+from rich.console import Console
+
+from factr_api.errors import FactrError
+
+app = typer.Typer(
+    name="factr",
+    help="Force-aware robot learning: teleoperate, record, train FACTR, evaluate.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+console = Console(stderr=True)
+_debug = {"on": False}
+
+
+@app.callback()
+def _global(debug: bool = typer.Option(False, "--debug", help="show tracebacks for errors")):
+    _debug["on"] = debug or _debug["on"]
+
+
+def _register_commands() -> None:
+    from factr_api.cli import commands
+
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        module = importlib.import_module(f"{commands.__name__}.{info.name}")
+        module.register(app)
+
+
+_register_commands()
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    _debug["on"] = "--debug" in argv or os.environ.get("FACTR_DEBUG", "") not in ("", "0")
+    try:
+        app(args=argv, standalone_mode=False)
+        return 0
+    except FactrError as exc:
+        if _debug["on"]:
+            console.print_exception()
+        console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        console.print("[yellow]interrupted[/]")
+        return 130
+    except SystemExit as exc:  # typer/click exits (help, usage errors)
+        return exc.code if isinstance(exc.code, int) else 1
+    except Exception as exc:  # click usage errors arrive here with standalone_mode=False
+        import click
+
+        if isinstance(exc, click.exceptions.Exit):
+            return exc.exit_code
+        if isinstance(exc, click.ClickException):
+            exc.show()
+            return 2
+        if isinstance(exc, click.exceptions.Abort):
+            return 130
+        raise
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

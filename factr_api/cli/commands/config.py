@@ -1,0 +1,41 @@
+"""`factr validate`, `factr schema` and `factr compose`."""
+
+from __future__ import annotations
+
+import json
+from typing import List, Optional
+
+import typer
+
+SET_HELP = "override a field: --set a.b.c=value (repeatable)"
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("validate")
+    def validate(config: str = typer.Argument(..., help="job YAML file"),
+                 set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP)):
+        """Check a config against the installed plugins. Exit 0 when valid, 2 with a message otherwise."""
+        from factr_api.cli.common import load
+
+        job, _ = load(config, set_)
+        typer.echo(f"{config}: valid ({' -> '.join(job.stages)})")
+
+    @app.command("schema")
+    def schema():
+        """Print the JSON Schema of a job config for the installed plugins (for editor completion)."""
+        from factr_api.cli.common import registry
+        from factr_api.config import build_job_model
+
+        typer.echo(json.dumps(build_job_model(registry()).model_json_schema(), indent=2))
+
+    @app.command("compose")
+    def compose(config: str = typer.Argument(..., help="job YAML file"),
+                set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP)):
+        """Run the job a config describes: teleop, record, train, eval, or a list of them in order."""
+        from rich.console import Console
+
+        from factr_api.cli.common import load
+        from factr_api.runtime.jobs import run_job
+
+        job, reg = load(config, set_)
+        run_job(job, reg, Console(stderr=True))

@@ -1,0 +1,16 @@
+"""Helpers the verbs share: the plugin manager and loading a job from a config path."""
+
+from __future__ import annotations
+
+from factr_api.plugins import make_plugin_manager
+
+
+def registry():
+    return make_plugin_manager().registry
+
+
+def load(config_path: str, overrides: list[str] | None = None):
+    from factr_api.config import load_job
+
+    reg = registry()
+    return load_job(config_path, reg, overrides or []), reg

@@ -1,0 +1,47 @@
+"""Base classes for every config model."""
+
+from __future__ import annotations
+
+import typing
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict
+
+
+class FactrModel(BaseModel):
+    """A config section: unknown fields are errors, values are validated on assignment too."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, arbitrary_types_allowed=False)
+
+
+class PluginConfig(FactrModel):
+    """Config of one plugin instance. Subclasses declare ``type: Literal["<type name>"] = "<type name>"``.
+
+    `check_against(context)` may be overridden for cross-field checks that need other parts of the job (e.g. a
+    rest posture whose length differs from the arm's dof); raise `ValueError` with a clear message.
+    """
+
+    type: str
+
+    # Names of fields that hold one value per joint; `check_dof` verifies their length against the arm.
+    per_joint_fields: typing.ClassVar[tuple[str, ...]] = ()
+
+    def declared_dof(self) -> int | None:
+        """The number of joints this device config implies, when it knows (devices override)."""
+        return None
+
+    def check_dof(self, dof: int) -> None:
+        """Raise ValueError when a per-joint field has the wrong length for an arm with `dof` joints."""
+        for name in self.per_joint_fields:
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, (int, float)) and len(value) != dof:
+                raise ValueError(f"{name} has {len(value)} values but the arm has {dof} joints")
+
+    @classmethod
+    def type_literal(cls) -> str | None:
+        ann = cls.model_fields["type"].annotation
+        if typing.get_origin(ann) is Literal:
+            args = typing.get_args(ann)
+            if len(args) == 1:
+                return args[0]
+        return None

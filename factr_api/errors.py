@@ -1,0 +1,44 @@
+"""User-facing errors.
+
+Anything a user can cause (a bad config, a missing file, a device that is not there) raises a `FactrError`.
+The CLI prints its message as one paragraph and exits with `exit_code`; no traceback unless `--debug`.
+Programming errors stay ordinary exceptions so they are never mistaken for user mistakes.
+"""
+
+from __future__ import annotations
+
+
+class FactrError(Exception):
+    """An error the user can fix; `str(err)` is the whole message."""
+
+    exit_code: int = 2
+
+
+class ConfigError(FactrError):
+    """A config value is wrong. `path` is the dotted YAML path (``follower.arm``), empty for the whole file."""
+
+    def __init__(self, path: str, message: str):
+        self.path = path
+        self.message = message
+        super().__init__(f"{path}: {message}" if path else message)
+
+
+class PluginLoadError(FactrError):
+    """A config asked for a type whose distribution failed to import."""
+
+
+class DeviceError(FactrError):
+    """A device could not be reached or reported a fault. Hardware paths are already safe when this is raised."""
+
+    exit_code = 3
+
+
+class SafetyTrip(FactrError):
+    """The safety supervisor stopped a session; `reason` is the guard that tripped."""
+
+    exit_code = 4
+
+    def __init__(self, reason: str, detail: str = ""):
+        self.reason = reason
+        self.detail = detail
+        super().__init__(f"safety stop ({reason}){': ' + detail if detail else ''}")

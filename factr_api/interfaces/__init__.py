@@ -1,0 +1,43 @@
+"""Typed interfaces every plugin implements, with the contract in each docstring."""
+
+from factr_api.interfaces.base import BuildContext, Closeable, Plugin
+from factr_api.interfaces.control import LeaderDynamics, TorqueContext, TorqueTerm
+from factr_api.interfaces.devices import Camera, Follower, Leader, Simulated, TorqueSource
+from factr_api.interfaces.learning import CurriculumOperator, CurriculumScheduler, Policy, VisionEncoder
+from factr_api.interfaces.task import ScriptedExpert, Task
+
+# The plugin kinds, their interface and the hook that registers them. The names are a public contract
+# (`factr plugins --json`).
+KINDS: dict[str, type] = {
+    "leader": Leader,
+    "follower": Follower,
+    "torque_term": TorqueTerm,
+    "torque_source": TorqueSource,
+    "camera": Camera,
+    "vision_encoder": VisionEncoder,
+    "policy": Policy,
+    "curriculum_operator": CurriculumOperator,
+    "curriculum_scheduler": CurriculumScheduler,
+    "task": Task,
+}
+
+__all__ = [
+    "KINDS",
+    "BuildContext",
+    "Camera",
+    "Closeable",
+    "CurriculumOperator",
+    "CurriculumScheduler",
+    "Follower",
+    "Leader",
+    "LeaderDynamics",
+    "Plugin",
+    "Policy",
+    "ScriptedExpert",
+    "Simulated",
+    "Task",
+    "TorqueContext",
+    "TorqueSource",
+    "TorqueTerm",
+    "VisionEncoder",
+]

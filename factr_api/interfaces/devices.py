@@ -1,0 +1,203 @@
+"""Device interfaces: leader arms, follower arms, torque sources and cameras.
+
+The vocabulary follows LeRobot's device contract: `connect`, `calibrate`, `read`, `command`/`write_torque`
+returning what was actually sent, `close`. Safety-critical public methods are template methods: the public method
+validates and limits, the abstract `_..._impl` acts, so no plugin can forget the checks.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import ClassVar, Optional, Sequence
+
+import numpy as np
+
+from factr_api.interfaces.base import Closeable, Plugin
+from factr_api.types import FollowerState, Frame, JointCommand, LeaderState, TorqueReading, as_joint_vector
+
+
+class Simulated(ABC):
+    """A device that lives on a simulated clock. The runtime advances it in lockstep with the session."""
+
+    @abstractmethod
+    def advance(self, dt: float) -> None:
+        """Advance the simulation by `dt` seconds (a whole number of physics steps)."""
+
+    @property
+    @abstractmethod
+    def sim_time(self) -> float:
+        """Current simulated time in s."""
+
+
+class Leader(Plugin, Closeable, ABC):
+    """A leader arm the operator moves; actuated so it can render force feedback.
+
+    Contract:
+    - `dof` joints in the follower's joint order, `joint_names` of that length.
+    - `connect()` before `read()`; `read()` returns a `LeaderState` with `q` (rad), `dq` (rad/s), optional gripper.
+    - `write_torque(tau)` takes N·m per joint, refuses NaN/Inf (ValueError), saturates at `torque_limits` and
+      returns the torque actually sent. `gripper_torque` (N·m) drives the trigger/gripper when the device has one.
+    - `disable_torque()` makes the arm limp; it is called on every exit path and must not raise.
+    - `close()` is idempotent and leaves the arm torque-free.
+    """
+
+    has_gripper: ClassVar[bool] = False
+
+    @property
+    @abstractmethod
+    def dof(self) -> int: ...
+
+    @property
+    def joint_names(self) -> list[str]:
+        return [f"joint{i + 1}" for i in range(self.dof)]
+
+    @property
+    @abstractmethod
+    def torque_limits(self) -> np.ndarray:
+        """Per-joint absolute torque limit in N·m, shape (dof,)."""
+
+    @property
+    def gripper_torque_limit(self) -> float:
+        return 0.0
+
+    @abstractmethod
+    def connect(self) -> None: ...
+
+    def calibrate(self) -> None:
+        """Find joint offsets/signs. Devices that need no calibration keep this no-op."""
+
+    @abstractmethod
+    def read(self) -> LeaderState: ...
+
+    def write_torque(self, tau: Sequence[float], gripper_torque: Optional[float] = None) -> np.ndarray:
+        tau = as_joint_vector(tau, self.dof, "leader torque")
+        if not np.all(np.isfinite(tau)):
+            raise ValueError(f"leader torque contains NaN/Inf: {tau}")
+        limits = self.torque_limits
+        sent = np.clip(tau, -limits, limits)
+        grip = None
+        if gripper_torque is not None and self.has_gripper:
+            if not np.isfinite(gripper_torque):
+                raise ValueError("gripper torque is NaN/Inf")
+            lim = self.gripper_torque_limit
+            grip = float(np.clip(gripper_torque, -lim, lim))
+        self._write_torque_impl(sent, grip)
+        return sent
+
+    @abstractmethod
+    def _write_torque_impl(self, tau: np.ndarray, gripper_torque: Optional[float]) -> None: ...
+
+    @abstractmethod
+    def disable_torque(self) -> None: ...
+
+    def _close_impl(self) -> None:
+        self.disable_torque()
+
+
+class Follower(Plugin, Closeable, ABC):
+    """A follower arm that tracks joint targets and reports external joint torque.
+
+    Contract:
+    - `dof` joints, `joint_lower`/`joint_upper` (rad), `velocity_limits` (rad/s), `torque_limits` (N·m).
+    - `read()` returns a `FollowerState`; `tau_ext` is the torque contacts exert on the joints (N·m) when the arm
+      can measure it (`provides_tau_ext`), else None.
+    - `command(q, gripper)` refuses NaN/Inf (ValueError), clamps `q` to the joint limits and returns the
+      `JointCommand` actually sent. It never blocks longer than one control period.
+    - `hold()` keeps the current pose (used by the safety supervisor); `close()` is idempotent and leaves the arm
+      holding or stopped, never drifting.
+    """
+
+    provides_tau_ext: ClassVar[bool] = True
+    has_gripper: ClassVar[bool] = False
+
+    @property
+    @abstractmethod
+    def dof(self) -> int: ...
+
+    @property
+    def joint_names(self) -> list[str]:
+        return [f"joint{i + 1}" for i in range(self.dof)]
+
+    @property
+    @abstractmethod
+    def joint_lower(self) -> np.ndarray: ...
+
+    @property
+    @abstractmethod
+    def joint_upper(self) -> np.ndarray: ...
+
+    @property
+    @abstractmethod
+    def velocity_limits(self) -> np.ndarray: ...
+
+    @property
+    @abstractmethod
+    def torque_limits(self) -> np.ndarray: ...
+
+    @abstractmethod
+    def connect(self) -> None: ...
+
+    @abstractmethod
+    def read(self) -> FollowerState: ...
+
+    def command(self, q: Sequence[float], gripper: Optional[float] = None, t: float = 0.0) -> JointCommand:
+        q = as_joint_vector(q, self.dof, "follower target")
+        if not np.all(np.isfinite(q)):
+            raise ValueError(f"follower target contains NaN/Inf: {q}")
+        q = np.clip(q, self.joint_lower, self.joint_upper)
+        if gripper is not None:
+            if not np.isfinite(gripper):
+                raise ValueError("gripper target is NaN/Inf")
+            gripper = float(np.clip(gripper, 0.0, 1.0))
+        sent = JointCommand(t=t, q=q, gripper=gripper if self.has_gripper else None)
+        self._command_impl(sent)
+        return sent
+
+    @abstractmethod
+    def _command_impl(self, command: JointCommand) -> None: ...
+
+    @abstractmethod
+    def hold(self) -> None: ...
+
+    def _close_impl(self) -> None:
+        self.hold()
+
+
+class TorqueSource(Plugin, ABC):
+    """A joint-space torque signal: external joint torque, gripper current, or wrist F/T mapped through Jᵀ.
+
+    `read()` returns a `TorqueReading` (N·m per joint, or A for a gripper current with `dof` 1) whose `t` tells
+    its age; `units` names the unit; `dof` its length.
+    """
+
+    units: ClassVar[str] = "N·m"
+
+    @property
+    @abstractmethod
+    def dof(self) -> int: ...
+
+    @abstractmethod
+    def read(self) -> TorqueReading: ...
+
+
+class Camera(Plugin, Closeable, ABC):
+    """An RGB camera. `read()` returns the latest `Frame` without waiting for a new exposure (control never
+    waits on a camera); frames are RGB uint8 (height, width, 3) with a timestamp."""
+
+    @property
+    @abstractmethod
+    def name(self) -> str: ...
+
+    @property
+    @abstractmethod
+    def height(self) -> int: ...
+
+    @property
+    @abstractmethod
+    def width(self) -> int: ...
+
+    def connect(self) -> None:
+        """Open the device. Sim cameras need nothing."""
+
+    @abstractmethod
+    def read(self) -> Frame: ...

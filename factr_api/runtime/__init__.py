@@ -1,0 +1,1 @@
+"""The loops that wire plugins together: teleop, record, train, evaluate."""

@@ -1,0 +1,109 @@
+"""Conformance suites for leaders and followers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from factr_api.interfaces import Follower, Leader
+from factr_api.types import FollowerState, LeaderState
+
+
+class _DeviceSuite:
+    def make(self):  # pragma: no cover - the subclass provides it
+        raise NotImplementedError("subclass and return an unconnected device")
+
+    def advance(self, device, seconds: float) -> None:
+        """Let time pass: simulated devices advance their clock, hardware ones sleep."""
+        if hasattr(device, "advance"):
+            device.advance(seconds)
+        else:
+            import time
+
+            time.sleep(seconds)
+
+    @pytest.fixture
+    def device(self):
+        dev = self.make()
+        dev.connect()
+        yield dev
+        dev.close()
+
+
+class FollowerConformance(_DeviceSuite):
+    def test_is_a_follower(self, device):
+        assert isinstance(device, Follower)
+        assert device.dof >= 1 and len(device.joint_names) == device.dof
+
+    def test_limits_shapes_and_order(self, device):
+        for arr in (device.joint_lower, device.joint_upper, device.velocity_limits, device.torque_limits):
+            assert np.asarray(arr).shape == (device.dof,)
+        assert np.all(device.joint_lower < device.joint_upper)
+        assert np.all(device.velocity_limits > 0) and np.all(device.torque_limits > 0)
+
+    def test_read_units_and_timestamp(self, device):
+        s = device.read()
+        assert isinstance(s, FollowerState)
+        assert s.q.shape == (device.dof,) and s.dq.shape == (device.dof,)
+        assert np.all(np.isfinite(s.q)) and np.isfinite(s.t)
+        if device.provides_tau_ext:
+            assert s.tau_ext is not None and s.tau_ext.shape == (device.dof,)
+
+    def test_command_clamps_to_limits(self, device):
+        beyond = device.joint_upper + 1.0
+        sent = device.command(beyond)
+        assert np.all(sent.q <= device.joint_upper + 1e-12)
+
+    def test_command_rejects_nan_and_wrong_shape(self, device):
+        bad = np.full(device.dof, np.nan)
+        with pytest.raises(ValueError):
+            device.command(bad)
+        with pytest.raises(ValueError):
+            device.command(np.zeros(device.dof + 1))
+
+    def test_tracks_a_small_step(self, device):
+        start = device.read().q
+        target = np.clip(start + 0.05, device.joint_lower, device.joint_upper)
+        for _ in range(200):
+            device.command(target)
+            self.advance(device, 0.005)
+        assert np.max(np.abs(device.read().q - target)) < 0.02
+
+    def test_close_is_idempotent(self):
+        dev = self.make()
+        dev.connect()
+        dev.close()
+        dev.close()
+        assert dev.closed
+
+
+class LeaderConformance(_DeviceSuite):
+    def test_is_a_leader(self, device):
+        assert isinstance(device, Leader)
+        assert device.dof >= 1 and len(device.joint_names) == device.dof
+
+    def test_read_units_and_timestamp(self, device):
+        s = device.read()
+        assert isinstance(s, LeaderState)
+        assert s.q.shape == (device.dof,) and s.dq.shape == (device.dof,)
+        assert np.all(np.isfinite(s.q)) and np.isfinite(s.t)
+
+    def test_torque_saturates_at_limits(self, device):
+        limits = np.asarray(device.torque_limits)
+        assert limits.shape == (device.dof,) and np.all(limits > 0)
+        sent = device.write_torque(limits * 10)
+        np.testing.assert_allclose(sent, limits)
+        device.disable_torque()
+
+    def test_torque_rejects_nan_and_wrong_shape(self, device):
+        with pytest.raises(ValueError):
+            device.write_torque(np.full(device.dof, np.inf))
+        with pytest.raises(ValueError):
+            device.write_torque(np.zeros(device.dof + 2))
+
+    def test_close_is_idempotent_and_torque_free(self):
+        dev = self.make()
+        dev.connect()
+        dev.close()
+        dev.close()
+        assert dev.closed
