@@ -17,7 +17,12 @@ from factr_api.types import FollowerState, Frame, JointCommand, LeaderState, Tor
 
 
 class Simulated(ABC):
-    """A device that lives on a simulated clock. The runtime advances it in lockstep with the session."""
+    """A device that lives on a simulated clock. The runtime advances it in lockstep with the session.
+
+    Several devices can share one simulated world (two follower arms in one MuJoCo scene): such devices expose
+    the shared object as `sim_world` (itself `Simulated`), and the runtime advances each distinct world once per
+    tick: ``{id(getattr(d, "sim_world", d)): ...}``. A device without `sim_world` is its own world.
+    """
 
     @abstractmethod
     def advance(self, dt: float) -> None:
@@ -27,6 +32,15 @@ class Simulated(ABC):
     @abstractmethod
     def sim_time(self) -> float:
         """Current simulated time in s."""
+
+
+class OperatorDriven(ABC):
+    """A simulated leader moved by a simulated operator. Each tick the runtime hands it where the operator's
+    hand wants to be (from a scripted expert or a replayed trajectory); the leader's own dynamics, its control
+    law torques and the operator's spring-damper hand decide where it actually goes."""
+
+    @abstractmethod
+    def set_operator_target(self, q: np.ndarray, gripper: Optional[float] = None) -> None: ...
 
 
 class Leader(Plugin, Closeable, ABC):

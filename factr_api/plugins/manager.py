@@ -118,17 +118,23 @@ class FactrPluginManager:
         interface = KINDS[kind]
 
         def register(cls, config_cls=None, type_name: Optional[str] = None):
-            """Register `cls` as a `kind` plugin. `type_name`/`config_cls` default to the class attributes."""
+            """Register `cls` as a `kind` plugin. `type_name`/`config_cls` default to the class attributes.
+
+            `cls` may be a lazy ``"package.module:Class"`` string (then `config_cls` is required and
+            `type_name` defaults to the config's `type` literal): the module is imported only when used."""
             from factr_api.config.base import PluginConfig
 
-            if not isinstance(cls, type) or not issubclass(cls, interface):
+            if isinstance(cls, str):
+                if config_cls is None or ":" not in cls:
+                    raise RegistrationError(f"lazy registration '{cls}' needs 'module:Class' and a config_cls")
+            elif not isinstance(cls, type) or not issubclass(cls, interface):
                 raise RegistrationError(f"{cls!r} registered as a {kind} does not subclass {interface.__name__}")
-            name = type_name or getattr(cls, "type_name", "")
             config_cls = config_cls or getattr(cls, "Config", None)
+            if config_cls is None or not isinstance(config_cls, type) or not issubclass(config_cls, PluginConfig):
+                raise RegistrationError(f"{cls}: Config must subclass factr_api.config.PluginConfig")
+            name = type_name or getattr(cls, "type_name", "") or config_cls.type_literal() or ""
             if not name:
-                raise RegistrationError(f"{cls.__name__} has no type_name")
-            if config_cls is None or not issubclass(config_cls, PluginConfig):
-                raise RegistrationError(f"{cls.__name__}.Config must subclass factr_api.config.PluginConfig")
+                raise RegistrationError(f"{cls} has no type_name")
             declared = config_cls.type_literal()
             if declared != name:
                 raise RegistrationError(

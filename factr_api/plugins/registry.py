@@ -10,12 +10,36 @@ from factr_api.errors import ConfigError, PluginLoadError
 
 @dataclass(frozen=True)
 class Registration:
+    """One registered type. `target` is the class, or a lazy ``"module:Class"`` string so that heavy modules
+    (torch, MuJoCo) are imported only when a job builds the component, never by `factr plugins`."""
+
     kind: str
     type_name: str
-    cls: type
+    target: object
     config_cls: type
     distribution: str
     version: str
+
+    @property
+    def cls(self) -> type:
+        if not isinstance(self.target, str):
+            return self.target
+        import importlib
+
+        from factr_api.interfaces import KINDS
+
+        module_name, _, attr = self.target.partition(":")
+        try:
+            cls = getattr(importlib.import_module(module_name), attr)
+        except ImportError as exc:
+            raise PluginLoadError(
+                f"{self.kind} type '{self.type_name}' from {self.distribution} {self.version} failed to import "
+                f"{self.target}: {exc}. Fix: pip install {getattr(exc, 'name', None) or self.distribution}"
+            ) from None
+        if not (isinstance(cls, type) and issubclass(cls, KINDS[self.kind])):
+            raise RegistrationError(f"{self.target} does not subclass {KINDS[self.kind].__name__}")
+        object.__setattr__(self, "target", cls)
+        return cls
 
 
 @dataclass(frozen=True)
