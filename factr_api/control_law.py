@@ -1,0 +1,61 @@
+"""The leader control law: the sum of the enabled torque terms, with each term's share kept for logging.
+
+``tau = sum(joint terms)`` and ``gripper = sum(gripper terms)``, all evaluated on one shared `TorqueContext`
+(so gravity and the Jacobian are computed once per tick). Saturation is the safety supervisor's job, on the sum.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from factr_api.interfaces.control import TorqueContext, TorqueTerm
+
+
+@dataclass
+class LawOutput:
+    tau: np.ndarray  # N·m, (dof,)
+    gripper: float  # N·m on the leader trigger (0 when no gripper term)
+    contributions: dict[str, np.ndarray | float]  # term label -> its output, for plots and telemetry
+
+
+class ControlLaw:
+    def __init__(self, terms: list[TorqueTerm], dof: int):
+        self.terms = list(terms)
+        self.dof = dof
+        self.labels = self._labels(self.terms)
+
+    @staticmethod
+    def _labels(terms) -> list[str]:
+        """Term type names, numbered when a type appears twice (friction, friction_2)."""
+        seen: dict[str, int] = {}
+        labels = []
+        for term in terms:
+            name = term.type_name or type(term).__name__
+            seen[name] = seen.get(name, 0) + 1
+            labels.append(name if seen[name] == 1 else f"{name}_{seen[name]}")
+        return labels
+
+    def bind(self, leader, follower=None) -> None:
+        for term in self.terms:
+            term.bind(leader, follower)
+
+    def reset(self) -> None:
+        for term in self.terms:
+            term.reset()
+
+    def compute(self, ctx: TorqueContext) -> LawOutput:
+        tau = np.zeros(self.dof)
+        gripper = 0.0
+        contributions: dict[str, np.ndarray | float] = {}
+        for label, term in zip(self.labels, self.terms):
+            out = term.compute(ctx)
+            if term.target == "gripper":
+                gripper += float(out)
+                contributions[label] = float(out)
+            else:
+                out = np.asarray(out, dtype=np.float64)
+                tau += out
+                contributions[label] = out
+        return LawOutput(tau=tau, gripper=gripper, contributions=contributions)
