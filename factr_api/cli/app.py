@@ -56,17 +56,21 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except SystemExit as exc:  # typer/click exits (help, usage errors)
         return exc.code if isinstance(exc.code, int) else 1
-    except Exception as exc:  # click usage errors arrive here with standalone_mode=False
-        import click
-
-        if isinstance(exc, click.exceptions.Exit):
-            return exc.exit_code
-        if isinstance(exc, click.ClickException):
-            exc.show()
-            return 2
-        if isinstance(exc, click.exceptions.Abort):
+    except Exception as exc:
+        # typer's (vendored) click exceptions: usage errors show themselves, Exit/Abort carry a code.
+        name = type(exc).__name__
+        if name == "Exit":
+            return getattr(exc, "exit_code", 0)
+        if name == "Abort":
             return 130
-        raise
+        if hasattr(exc, "show") and hasattr(exc, "exit_code"):
+            exc.show()
+            return exc.exit_code
+        if _debug["on"]:
+            raise
+        console.print(f"[bold red]internal error:[/] {name}: {exc}. This is a bug in factr or a plugin; "
+                      "rerun with --debug for the traceback and report it.", highlight=False, soft_wrap=True)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

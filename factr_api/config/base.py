@@ -39,9 +39,9 @@ class PluginConfig(FactrModel):
 
     @classmethod
     def type_literal(cls) -> str | None:
-        ann = cls.model_fields["type"].annotation
+        field = cls.model_fields["type"]
+        ann = field.annotation
         if typing.get_origin(ann) is Literal:
             args = typing.get_args(ann)
-            if len(args) == 1:
-                return args[0]
+            return args[0] if len(args) == 1 else None
         return None

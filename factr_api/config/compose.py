@@ -95,10 +95,10 @@ def format_validation_error(exc: ValidationError, registry: Registry) -> ConfigE
         if err["type"] == "missing":
             msg = "required field is missing"
         first_path = first_path or path
-        lines.append(f"{path or '<top level>'}: {msg}")
+        lines.append(f"{path or '<top level>'}: {msg.rstrip('.')}")
     # A value error from a union with its tag check shows up once per member; keep each line once.
     unique = list(dict.fromkeys(lines))
-    return ConfigError("", "invalid config: " + "; ".join(unique))
+    return ConfigError("", "invalid config: " + "; ".join(unique) + ".")
 
 
 def validate_job(data: dict, registry: Registry):

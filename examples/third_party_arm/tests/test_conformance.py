@@ -2,9 +2,10 @@
 
 import numpy as np
 
-from factr_api.testing.conformance import FollowerConformance, RegistrationConformance
+from factr_api.testing.conformance import FollowerConformance, LeaderConformance, RegistrationConformance
 from factr_toy_arm import plugin
 from factr_toy_arm.arm import ToyArm
+from factr_toy_arm.leader import ToyLeader
 
 
 class TestToyArmContract(FollowerConformance):
@@ -14,7 +15,7 @@ class TestToyArmContract(FollowerConformance):
 
 class TestToyArmRegistration(RegistrationConformance):
     plugin_module = plugin
-    expected = {("follower", "toy_arm")}
+    expected = {("follower", "toy_arm"), ("leader", "toy_leader")}
 
 
 def test_wall_pushes_back_with_configured_stiffness():
@@ -27,3 +28,18 @@ def test_wall_pushes_back_with_configured_stiffness():
     # servo and wall springs in series: penetration = 0.5 * 100 / (100 + 100) = 0.25 rad
     assert abs(state.q[0] - 0.75) < 1e-3
     np.testing.assert_allclose(state.tau_ext, [-25.0, 0.0], atol=0.1)
+
+
+class TestToyLeaderContract(LeaderConformance):
+    def make(self):
+        return ToyLeader(ToyLeader.Config())
+
+
+def test_leader_torque_pushes_against_the_hand():
+    """With a constant opposing torque the hand settles where its spring balances it: q = -tau / k."""
+    leader = ToyLeader(ToyLeader.Config(sweep_amplitude=0.0, hand_stiffness=20.0))
+    leader.connect()
+    for _ in range(3000):
+        leader.write_torque([-2.0, 0.0])
+        leader.advance(0.002)
+    np.testing.assert_allclose(leader.read().q, [-0.1, 0.0], atol=1e-3)
