@@ -195,7 +195,7 @@ def _centre(n: int) -> np.ndarray:
 def force_share(images, tau, y, test, width: int, steps: int, lr: float, seed: int, sigmas=SIGMAS) -> list[dict]:
     """For each constant sigma: the force block's share of the centred NTK at initialisation, then plain gradient
     descent (the NTK regime's dynamics) for `steps`, recording the force encoder's share of the squared gradient
-    norm over training, the force reliance of the result and its loss on unseen images."""
+    norm over training, how much of the fitted function the force branch carries, and the loss on unseen images."""
     n = len(images)
     P = _centre(n)
     rows = []

@@ -1,0 +1,160 @@
+"""Writes the FACTR leader URDF: the Franka Panda's kinematics scaled down, servo and PLA masses, datasheet limits.
+
+The leader is kinematically equivalent to the Panda (same joint axes and frame layout, every length scaled by
+`SCALE`), so leader joint angles are follower joint targets one to one. Each link carries the servo that drives the
+*next* joint (its case is fixed to this link, its horn turns the next) plus a PLA rod; the composite mass, centre
+of mass and inertia are computed here so the shipped URDF and its numbers never drift apart
+(`python -m factr_leader.model.urdf_builder` regenerates `factr_leader.urdf`; a test checks it is current).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from factr_leader.servos import ARM_SERVOS, TRIGGER_SERVO, ServoSpec
+
+SCALE = 0.5  # leader length / Panda length
+PLA_ROD_RADIUS_M = 0.012
+URDF_PATH = Path(__file__).with_name("factr_leader.urdf")
+
+# Panda joint origins in the parent link frame (xyz in m at full scale, rpy), from the arm's published kinematics.
+PANDA_JOINT_ORIGINS = (
+    ((0.0, 0.0, 0.333), (0.0, 0.0, 0.0)),
+    ((0.0, 0.0, 0.0), (-math.pi / 2, 0.0, 0.0)),
+    ((0.0, -0.316, 0.0), (math.pi / 2, 0.0, 0.0)),
+    ((0.0825, 0.0, 0.0), (math.pi / 2, 0.0, 0.0)),
+    ((-0.0825, 0.384, 0.0), (-math.pi / 2, 0.0, 0.0)),
+    ((0.0, 0.0, 0.0), (math.pi / 2, 0.0, 0.0)),
+    ((0.088, 0.0, 0.0), (math.pi / 2, 0.0, 0.0)),
+)
+PANDA_FLANGE_Z = 0.107
+# No mechanical stops on the leader: the URDF range only bounds the servos' travel. The follower's limits are
+# enforced by the joint-limit torque term, so this range is wider than every Panda joint range.
+TRAVEL_LIMIT_RAD = 3.9
+TRIGGER_RANGE_RAD = 0.6
+
+
+@dataclass(frozen=True)
+class LinkBody:
+    """What one moving link is made of: PLA rod endpoints (full-scale Panda metres, link frame), its mass, and
+    the servo mounted on it (at `servo_at`, full-scale metres)."""
+
+    rod: tuple[tuple[float, float, float], tuple[float, float, float]]
+    pla_kg: float
+    servo: ServoSpec | None
+    servo_at: tuple[float, float, float]
+
+
+LINKS = (
+    LinkBody(((0, 0, -0.15), (0, 0, 0)), 0.020, ARM_SERVOS[1], (0, 0, 0)),
+    LinkBody(((0, 0, 0), (0, -0.316, 0)), 0.035, ARM_SERVOS[2], (0, -0.316, 0)),
+    LinkBody(((0, 0, 0), (0.0825, 0, 0)), 0.035, ARM_SERVOS[3], (0.0825, 0, 0)),
+    LinkBody(((0, 0, 0), (-0.0825, 0.384, 0)), 0.030, ARM_SERVOS[4], (-0.0825, 0.384, 0)),
+    LinkBody(((0, 0, -0.06), (0, 0, 0)), 0.020, ARM_SERVOS[5], (0, 0, 0)),
+    LinkBody(((0, 0, 0), (0.088, 0, 0)), 0.010, ARM_SERVOS[6], (0.088, 0, 0)),
+    LinkBody(((0, 0, 0), (0, 0, PANDA_FLANGE_Z)), 0.020, TRIGGER_SERVO, (0, 0, PANDA_FLANGE_Z)),
+)
+TRIGGER_MASS_KG = 0.005
+BASE_MASS_KG = 0.35
+
+
+def _box_inertia(m: float, dims_m) -> np.ndarray:
+    a, b, c = dims_m
+    return m / 12.0 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
+
+
+def _rod_inertia(m: float, p0: np.ndarray, p1: np.ndarray, r: float) -> np.ndarray:
+    axis = p1 - p0
+    length = float(np.linalg.norm(axis))
+    if length < 1e-9:
+        return 0.5 * m * r * r * np.eye(3)
+    u = axis / length
+    perp = m * (3 * r * r + length * length) / 12.0
+    axial = 0.5 * m * r * r
+    return perp * (np.eye(3) - np.outer(u, u)) + axial * np.outer(u, u)
+
+
+def composite(parts) -> tuple[float, np.ndarray, np.ndarray]:
+    """(mass, centre of mass, inertia about the centre of mass) of point-placed rigid parts (m, c, I_c)."""
+    mass = sum(m for m, _, _ in parts)
+    com = sum(m * c for m, c, _ in parts) / mass
+    inertia = np.zeros((3, 3))
+    for m, c, i_c in parts:
+        d = c - com
+        inertia += i_c + m * (d @ d * np.eye(3) - np.outer(d, d))
+    return mass, com, inertia
+
+
+def link_inertial(body: LinkBody, scale: float = SCALE):
+    p0, p1 = (np.array(p, dtype=float) * scale for p in body.rod)
+    parts = [(body.pla_kg, 0.5 * (p0 + p1), _rod_inertia(body.pla_kg, p0, p1, PLA_ROD_RADIUS_M))]
+    if body.servo is not None:
+        dims = tuple(d / 1000.0 for d in body.servo.case_mm)
+        parts.append((body.servo.mass_kg, np.array(body.servo_at, dtype=float) * scale,
+                      _box_inertia(body.servo.mass_kg, dims)))
+    return composite(parts)
+
+
+def _fmt(v) -> str:
+    return " ".join(f"{x:.10g}" for x in v)
+
+
+def _inertial_xml(mass: float, com: np.ndarray, inertia: np.ndarray) -> str:
+    i = inertia
+    return (
+        f'    <inertial>\n      <origin xyz="{_fmt(com)}" rpy="0 0 0"/>\n      <mass value="{mass:.6g}"/>\n'
+        f'      <inertia ixx="{i[0, 0]:.6g}" ixy="{i[0, 1]:.6g}" ixz="{i[0, 2]:.6g}" iyy="{i[1, 1]:.6g}" '
+        f'iyz="{i[1, 2]:.6g}" izz="{i[2, 2]:.6g}"/>\n    </inertial>\n'
+    )
+
+
+def build_urdf(scale: float = SCALE) -> str:
+    out = ['<?xml version="1.0"?>',
+           "<!-- FACTR leader arm: Panda kinematics at scale "
+           f"{scale}, 2 x XM430-W210-T (joints 2, 4), 6 x XC330-T288-T (joints 1, 3, 5, 6, 7, trigger), PLA links.",
+           "     Generated by factr_leader.model.urdf_builder; edit that file, not this one. -->",
+           '<robot name="factr_leader">']
+    base_servo = ARM_SERVOS[0]
+    base = composite([
+        (BASE_MASS_KG, np.array([0, 0, 0.02]), _box_inertia(BASE_MASS_KG, (0.12, 0.12, 0.04))),
+        (base_servo.mass_kg, np.array([0, 0, 0.333 * scale - 0.02]),
+         _box_inertia(base_servo.mass_kg, tuple(d / 1000 for d in base_servo.case_mm))),
+    ])
+    out.append('  <link name="base">\n' + _inertial_xml(*base) + "  </link>")
+    parent = "base"
+    for j, ((xyz, rpy), body) in enumerate(zip(PANDA_JOINT_ORIGINS, LINKS), start=1):
+        servo = ARM_SERVOS[j - 1]
+        child = f"link{j}"
+        out.append(
+            f'  <joint name="joint{j}" type="revolute">\n    <parent link="{parent}"/>\n    <child link="{child}"/>\n'
+            f'    <origin xyz="{_fmt(np.array(xyz) * scale)}" rpy="{_fmt(rpy)}"/>\n    <axis xyz="0 0 1"/>\n'
+            f'    <limit lower="{-TRAVEL_LIMIT_RAD}" upper="{TRAVEL_LIMIT_RAD}" effort="{servo.stall_torque_nm:g}" '
+            f'velocity="{servo.no_load_speed_rad_s:.4g}"/>\n    <!-- {servo.model} -->\n  </joint>'
+        )
+        out.append(f'  <link name="{child}">\n' + _inertial_xml(*link_inertial(body, scale)) + "  </link>")
+        parent = child
+    flange = np.array([0.0, 0.0, PANDA_FLANGE_Z * scale])
+    out.append(
+        f'  <joint name="ee_joint" type="fixed">\n    <parent link="link7"/>\n    <child link="ee"/>\n'
+        f'    <origin xyz="{_fmt(flange)}" rpy="0 0 0"/>\n  </joint>\n  <link name="ee"/>'
+    )
+    trig = composite([(TRIGGER_MASS_KG, np.array([0.0, 0.02, 0.0]),
+                       _box_inertia(TRIGGER_MASS_KG, (0.01, 0.04, 0.01)))])
+    out.append(
+        f'  <joint name="trigger" type="revolute">\n    <parent link="link7"/>\n    <child link="trigger_link"/>\n'
+        f'    <origin xyz="{_fmt(flange + np.array([0.0, 0.0, 0.01]))}" rpy="0 0 0"/>\n    <axis xyz="1 0 0"/>\n'
+        f'    <limit lower="0" upper="{TRIGGER_RANGE_RAD}" effort="{TRIGGER_SERVO.stall_torque_nm:g}" '
+        f'velocity="{TRIGGER_SERVO.no_load_speed_rad_s:.4g}"/>\n    <!-- {TRIGGER_SERVO.model} -->\n  </joint>'
+    )
+    out.append('  <link name="trigger_link">\n' + _inertial_xml(*trig) + "  </link>")
+    out.append("</robot>\n")
+    return "\n".join(out)
+
+
+if __name__ == "__main__":
+    URDF_PATH.write_text(build_urdf())
+    print(f"wrote {URDF_PATH}")
