@@ -3,11 +3,27 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import Literal, Optional
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from factr_api.config.base import FactrModel
+
+
+class AugmentationConfig(FactrModel):
+    """RandomResizedCrop on the training images (the paper's augmentation); never applied at inference."""
+
+    random_resized_crop: bool = Field(True, description="crop a random box and resize it to the input size")
+    scale: tuple[float, float] = Field((0.8, 1.0), description="area fraction range of the crop")
+    ratio: tuple[float, float] = Field((0.75, 1.3333), description="aspect ratio range of the crop")
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        if not (0 < self.scale[0] <= self.scale[1] <= 1):
+            raise ValueError(f"scale must satisfy 0 < low <= high <= 1, got {list(self.scale)}")
+        if not (0 < self.ratio[0] <= self.ratio[1]):
+            raise ValueError(f"ratio must satisfy 0 < low <= high, got {list(self.ratio)}")
+        return self
 
 
 def build(slots):
@@ -21,11 +37,11 @@ def build(slots):
         dataset: Optional[Path] = Field(None, description="dataset folder; default: record.root")
         output: Optional[Path] = Field(None, description="checkpoint folder; default: <output_dir>/train")
         steps: int = Field(20000, ge=1)
-        batch_size: int = Field(128, ge=1)
+        batch_size: int = Field(128, ge=1, description="global batch (split across DDP processes)")
         lr: float = Field(3e-4, gt=0)
         weight_decay: float = Field(0.05, ge=0)
         betas: tuple[float, float] = (0.9, 0.95)
-        warmup_steps: int = Field(500, ge=0)
+        warmup_steps: int = Field(500, ge=0, description="linear LR warm-up, then cosine decay to 0")
         grad_clip: Optional[float] = Field(1.0, gt=0)
         loss: str = Field("l1", pattern="^(l1|mse)$")
         val_fraction: float = Field(0.1, ge=0, lt=1)
@@ -33,5 +49,21 @@ def build(slots):
         device: str = Field("cpu", description="cpu, cuda, cuda:N")
         log_every: int = Field(50, ge=1)
         checkpoint_every: int = Field(1000, ge=1)
+        augmentation: AugmentationConfig = AugmentationConfig()
+        val_every: int = Field(500, ge=1, description="steps between validation passes")
+        val_batches: int = Field(10, ge=1, description="batches per validation pass")
+        resume: Optional[Path] = Field(None, description="checkpoint to resume from (exactly, same config)")
+        precision: Literal["auto", "fp32", "bf16"] = Field(
+            "auto", description="auto: bf16 autocast on CUDA, fp32 on CPU"
+        )
+        tensorboard: bool = Field(True, description="write TensorBoard logs under <output>/tb")
+
+        @model_validator(mode="after")
+        def _curriculum_complete(self):
+            c = self.curriculum
+            if (c.operator is None) != (c.scheduler is None):
+                missing = "scheduler" if c.scheduler is None else "operator"
+                raise ValueError(f"curriculum needs both an operator and a scheduler; the {missing} is missing")
+            return self
 
     return TrainConfig

@@ -1,7 +1,20 @@
 """Conformance suites. Subclass one, implement `make()`, and pytest runs the contract checks."""
 
+from factr_api.testing.conformance.curriculum import CurriculumOperatorConformance, CurriculumSchedulerConformance
 from factr_api.testing.conformance.devices import FollowerConformance, LeaderConformance
+from factr_api.testing.conformance.learning import PolicyConformance, VisionEncoderConformance
 from factr_api.testing.conformance.registration import RegistrationConformance
+from factr_api.testing.conformance.task import TaskConformance
+from factr_api.testing.conformance.torque_source import TorqueSourceConformance
 from factr_api.testing.conformance.torque_term import TorqueTermConformance
 
-__all__ = ["FollowerConformance", "LeaderConformance", "RegistrationConformance", "TorqueTermConformance"]
+__all__ = [
+    "FollowerConformance",
+    "LeaderConformance",
+    "PolicyConformance",
+    "RegistrationConformance",
+    "TaskConformance",
+    "TorqueSourceConformance",
+    "TorqueTermConformance",
+    "VisionEncoderConformance",
+]

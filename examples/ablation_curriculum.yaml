@@ -1,0 +1,160 @@
+# The paper's curriculum ablation (Table "Curriculum ablation") on pivot, in simulation: pixel vs latent space x
+# Gaussian blur vs downsampling x the schedulers (constant = the fixed-scale baseline, linear, cosine,
+# exponential, step). As in the paper only the test objects are evaluated.
+#
+#   python analysis/run_experiment.py examples/ablation_curriculum.yaml --preset cpu
+#   python analysis/run_experiment.py examples/ablation_curriculum.yaml --preset gpu
+#
+# sigma0 is in the operator's units: blur = Gaussian std (pixels / features), downsample = max-pool kernel size.
+# The dataset is shared with examples/experiment_pivot.yaml when both use the same record.root.
+title: "Curriculum ablation on pivot (simulation)"
+output_dir: runs/ablation_curriculum
+
+base:
+  seed: 0
+  task: {type: pivot}
+  arms:
+    - name: arm
+      leader: {type: sim, mode: dynamic}
+      follower: {type: mujoco, arm: panda}
+      torque_terms: [{type: gravity}, {type: null_space}, {type: force_feedback}, {type: friction},
+                     {type: joint_limits}]
+  cameras:
+    - {type: mujoco, name: front, width: 224, height: 224}
+  teleop: {rate_hz: 500, live: false}
+  record: {root: data/pivot, episodes: 50, fps: 30, object_set: train}
+  train:
+    policy: {type: act, preset: paper, use_force: true}
+    steps: 20000
+    batch_size: 128
+    warmup_steps: 500
+    val_fraction: 0.1
+    checkpoint_every: 5000
+  eval: {object_sets: [test], episodes: 5, plot_episodes: []}
+
+grid:
+  set: test
+  corner: scheduler
+  rows: [Constant, Linear, Cosine, Exp, Step]
+  cols: [pixel / blur, pixel / downsample, latent / blur, latent / downsample]
+tables: {main: grid}
+
+methods:
+  - label: Constant pixel/blur
+    row: Constant
+    col: pixel / blur
+    set: {train.curriculum: {"operator": {"type": "blur", "space": "pixel"}, "scheduler": {"type": "constant", "sigma0": 5.0}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 3.0}}
+  - label: Constant pixel/downsample
+    row: Constant
+    col: pixel / downsample
+    set: {train.curriculum: {"operator": {"type": "downsample", "space": "pixel"}, "scheduler": {"type": "constant", "sigma0": 8.0}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 4.0}}
+  - label: Constant latent/blur
+    row: Constant
+    col: latent / blur
+    set: {train.curriculum: {"operator": {"type": "blur", "space": "latent"}, "scheduler": {"type": "constant", "sigma0": 5.0}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 5.0}}
+  - label: Constant latent/downsample
+    row: Constant
+    col: latent / downsample
+    set: {train.curriculum: {"operator": {"type": "downsample", "space": "latent"}, "scheduler": {"type": "constant", "sigma0": 8.0}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 8.0}}
+  - label: Linear pixel/blur
+    row: Linear
+    col: pixel / blur
+    set: {train.curriculum: {"operator": {"type": "blur", "space": "pixel"}, "scheduler": {"type": "linear", "sigma0": 5.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 3.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Linear pixel/downsample
+    row: Linear
+    col: pixel / downsample
+    set: {train.curriculum: {"operator": {"type": "downsample", "space": "pixel"}, "scheduler": {"type": "linear", "sigma0": 8.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 4.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Linear latent/blur
+    row: Linear
+    col: latent / blur
+    set: {train.curriculum: {"operator": {"type": "blur", "space": "latent"}, "scheduler": {"type": "linear", "sigma0": 5.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 5.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Linear latent/downsample
+    row: Linear
+    col: latent / downsample
+    set: {train.curriculum: {"operator": {"type": "downsample", "space": "latent"}, "scheduler": {"type": "linear", "sigma0": 8.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 8.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Cosine pixel/blur
+    row: Cosine
+    col: pixel / blur
+    set: {train.curriculum: {"operator": {"type": "blur", "space": "pixel"}, "scheduler": {"type": "cosine", "sigma0": 5.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 3.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Cosine pixel/downsample
+    row: Cosine
+    col: pixel / downsample
+    set: {train.curriculum: {"operator": {"type": "downsample", "space": "pixel"}, "scheduler": {"type": "cosine", "sigma0": 8.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 4.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Cosine latent/blur
+    row: Cosine
+    col: latent / blur
+    set: {train.curriculum: {"operator": {"type": "blur", "space": "latent"}, "scheduler": {"type": "cosine", "sigma0": 5.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 5.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Cosine latent/downsample
+    row: Cosine
+    col: latent / downsample
+    set: {train.curriculum: {"operator": {"type": "downsample", "space": "latent"}, "scheduler": {"type": "cosine", "sigma0": 8.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 8.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Exp pixel/blur
+    row: Exp
+    col: pixel / blur
+    set: {train.curriculum: {"operator": {"type": "blur", "space": "pixel"}, "scheduler": {"type": "exponential", "sigma0": 5.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 3.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Exp pixel/downsample
+    row: Exp
+    col: pixel / downsample
+    set: {train.curriculum: {"operator": {"type": "downsample", "space": "pixel"}, "scheduler": {"type": "exponential", "sigma0": 8.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 4.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Exp latent/blur
+    row: Exp
+    col: latent / blur
+    set: {train.curriculum: {"operator": {"type": "blur", "space": "latent"}, "scheduler": {"type": "exponential", "sigma0": 5.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 5.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Exp latent/downsample
+    row: Exp
+    col: latent / downsample
+    set: {train.curriculum: {"operator": {"type": "downsample", "space": "latent"}, "scheduler": {"type": "exponential", "sigma0": 8.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 8.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Step pixel/blur
+    row: Step
+    col: pixel / blur
+    set: {train.curriculum: {"operator": {"type": "blur", "space": "pixel"}, "scheduler": {"type": "step", "sigma0": 5.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 3.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Step pixel/downsample
+    row: Step
+    col: pixel / downsample
+    set: {train.curriculum: {"operator": {"type": "downsample", "space": "pixel"}, "scheduler": {"type": "step", "sigma0": 8.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 4.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Step latent/blur
+    row: Step
+    col: latent / blur
+    set: {train.curriculum: {"operator": {"type": "blur", "space": "latent"}, "scheduler": {"type": "step", "sigma0": 5.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 5.0, "train.curriculum.scheduler.warmup_steps": 100}}
+  - label: Step latent/downsample
+    row: Step
+    col: latent / downsample
+    set: {train.curriculum: {"operator": {"type": "downsample", "space": "latent"}, "scheduler": {"type": "step", "sigma0": 8.0, "warmup_steps": 1000}}}
+    presets: {cpu: {"train.curriculum.scheduler.sigma0": 8.0, "train.curriculum.scheduler.warmup_steps": 100}}
+
+presets:
+  gpu:
+    train.device: cuda
+    train.num_workers: 4
+  cpu:
+    # 20 trainings: on 2 CPU cores this is hours even at this size; run it on a GPU for real numbers.
+    cameras: [{type: mujoco, name: front, width: 96, height: 96}]
+    record.episodes: 16
+    record.fps: 10
+    train.policy: {type: act, preset: cpu, use_force: true, chunk_size: 10,
+                   vision: {type: vit, size: tiny, depth: 2, image_size: 96, tokens: patch}}
+    train.steps: 1000
+    train.batch_size: 32
+    train.warmup_steps: 50
+    train.val_fraction: 0.0
+    train.checkpoint_every: 1000
+    eval.episodes: 2

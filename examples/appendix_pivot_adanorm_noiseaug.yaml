@@ -1,0 +1,66 @@
+# The appendix's alternatives to a curriculum on pivot, in simulation (Table "Pivot task training and testing
+# performance"): FACTR vs adaptive layer norm on the action tokens conditioned on force (AdaNorm) vs Gaussian
+# noise on the images (NoiseAug), all with force input, identical hyperparameters and seed.
+#
+#   python analysis/run_experiment.py examples/appendix_pivot_adanorm_noiseaug.yaml --preset cpu
+title: "Pivot in simulation: FACTR vs AdaNorm vs NoiseAug"
+output_dir: runs/appendix_pivot
+
+base:
+  seed: 0
+  task: {type: pivot}
+  arms:
+    - name: arm
+      leader: {type: sim, mode: dynamic}
+      follower: {type: mujoco, arm: panda}
+      torque_terms: [{type: gravity}, {type: null_space}, {type: force_feedback}, {type: friction},
+                     {type: joint_limits}]
+  cameras:
+    - {type: mujoco, name: front, width: 224, height: 224}
+  teleop: {rate_hz: 500, live: false}
+  record: {root: data/pivot, episodes: 50, fps: 30, object_set: train}
+  train:
+    policy: {type: act, preset: paper, use_force: true}
+    steps: 20000
+    batch_size: 128
+    warmup_steps: 500
+    val_fraction: 0.1
+    checkpoint_every: 5000
+  eval: {object_sets: [train, test], episodes: 10, plot_episodes: [0]}
+
+methods:
+  - label: FACTR
+    set:
+      train.curriculum:
+        operator: {type: blur, space: latent}
+        scheduler: {type: linear, sigma0: 5.0, warmup_steps: 1000}
+    presets:
+      cpu: {train.curriculum.scheduler.warmup_steps: 100}
+  - label: AdaNorm
+    set: {train.policy.force_conditioning: adanorm}
+  - label: NoiseAug
+    # the paper reports the best of 10 noise settings; this is one (probability 0.5, std 0.1 on 0..1 pixels)
+    set: {train.policy.noise_aug: {probability: 0.5, level: 0.1}}
+
+evals:
+  - name: main
+    title: Success per object
+    set: {}
+tables: {main: [rates, success]}
+
+presets:
+  gpu:
+    train.device: cuda
+    train.num_workers: 4
+  cpu:
+    cameras: [{type: mujoco, name: front, width: 96, height: 96}]
+    record.episodes: 16
+    record.fps: 10
+    train.policy: {type: act, preset: cpu, use_force: true, chunk_size: 10,
+                   vision: {type: vit, size: tiny, depth: 2, image_size: 96, tokens: patch}}
+    train.steps: 1000
+    train.batch_size: 32
+    train.warmup_steps: 50
+    train.val_fraction: 0.0
+    train.checkpoint_every: 1000
+    eval.episodes: 2

@@ -1,0 +1,84 @@
+# The paper's main comparison on bimanual box lifting, in simulation (paper: Fig. 5, Table "Box Lift", and the
+# recovery table). Run with
+#
+#   python analysis/run_experiment.py examples/experiment_box_lift.yaml --preset cpu    # 2 CPU cores
+#   python analysis/run_experiment.py examples/experiment_box_lift.yaml --preset gpu    # paper-sized, one GPU
+#
+# Demonstrations are collected once by the scripted operator through two simulated FACTR leader arms
+# (bilateral teleop with force feedback), then ACT vision-only, ACT vision+force and FACTR are trained on the
+# same dataset with identical hyperparameters and seed, and evaluated on the same seeded episodes of the train
+# and test boxes. `base` is an ordinary factr job config; each method changes only what the paper changes.
+title: "Box lift in simulation: ACT (Vision-Only) vs ACT (Vision+Force) vs FACTR"
+output_dir: runs/experiment_box_lift
+expert: true
+
+base:
+  seed: 0
+  task: {type: box_lift}
+  arms:
+    - name: left
+      leader: {type: sim, mode: dynamic}
+      follower: {type: mujoco, arm: panda}
+      torque_terms: [{type: gravity}, {type: null_space}, {type: force_feedback}, {type: friction},
+                     {type: joint_limits}]
+    - name: right
+      leader: {type: sim, mode: dynamic}
+      follower: {type: mujoco, arm: panda}
+      torque_terms: [{type: gravity}, {type: null_space}, {type: force_feedback}, {type: friction},
+                     {type: joint_limits}]
+  cameras:
+    - {type: mujoco, name: front, width: 224, height: 224}
+  teleop: {rate_hz: 500, live: false}
+  record: {root: data/box_lift, episodes: 50, fps: 30, object_set: train}
+  train:
+    policy: {type: act, preset: paper, use_force: true}
+    steps: 20000
+    batch_size: 128
+    lr: 3.0e-4
+    weight_decay: 0.05
+    warmup_steps: 500
+    val_fraction: 0.1
+    checkpoint_every: 5000
+  eval: {object_sets: [train, test], episodes: 10, plot_episodes: [0]}
+
+methods:
+  - label: ACT (Vision-Only)
+    set: {train.policy.use_force: false}
+  - label: ACT (Vision+Force)
+    set: {}
+  - label: FACTR
+    # the paper's FACTR runs: latent-space Gaussian blur, linear scheduler, with a warm-up at sigma0
+    set:
+      train.curriculum:
+        operator: {type: blur, space: latent}
+        scheduler: {type: linear, sigma0: 5.0, warmup_steps: 1000}
+    presets:
+      cpu: {train.curriculum.scheduler.warmup_steps: 100}
+
+evals:
+  - name: main
+    title: Success per object (first attempt)
+    set: {}
+  - name: recovery
+    title: Recovery (box knocked down after the first lift; second attempt scored)
+    set: {eval.recovery: true, eval.episodes: 5, eval.plot_episodes: []}
+tables: {main: success, recovery: recovery}
+
+presets:
+  gpu:
+    train.device: cuda
+    train.num_workers: 4
+  cpu:
+    # Sized for 2 CPU cores shared with other work: fewer demonstrations, a small ACT, short training, fewer
+    # trials. Report what comes out as what it is: a CPU-sized reproduction, not the paper's budget.
+    cameras: [{type: mujoco, name: front, width: 96, height: 96}]
+    record.episodes: 16
+    record.fps: 10
+    train.policy: {type: act, preset: cpu, use_force: true, chunk_size: 10,
+                   vision: {type: vit, size: tiny, depth: 2, image_size: 96, tokens: patch}}
+    train.steps: 1000
+    train.batch_size: 32
+    train.warmup_steps: 50
+    train.val_fraction: 0.0
+    train.checkpoint_every: 1000
+    eval.episodes: 2

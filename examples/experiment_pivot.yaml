@@ -1,0 +1,64 @@
+# The paper's comparison on non-prehensile pivoting, in simulation (paper: Table "Non-Prehensile Pivot").
+#
+#   python analysis/run_experiment.py examples/experiment_pivot.yaml --preset cpu
+#   python analysis/run_experiment.py examples/experiment_pivot.yaml --preset gpu
+title: "Pivot in simulation: ACT (Vision-Only) vs ACT (Vision+Force) vs FACTR"
+output_dir: runs/experiment_pivot
+expert: true
+
+base:
+  seed: 0
+  task: {type: pivot}
+  arms:
+    - name: arm
+      leader: {type: sim, mode: dynamic}
+      follower: {type: mujoco, arm: panda}
+      torque_terms: [{type: gravity}, {type: null_space}, {type: force_feedback}, {type: friction},
+                     {type: joint_limits}]
+  cameras:
+    - {type: mujoco, name: front, width: 224, height: 224}
+  teleop: {rate_hz: 500, live: false}
+  record: {root: data/pivot, episodes: 50, fps: 30, object_set: train}
+  train:
+    policy: {type: act, preset: paper, use_force: true}
+    steps: 20000
+    batch_size: 128
+    warmup_steps: 500
+    val_fraction: 0.1
+    checkpoint_every: 5000
+  eval: {object_sets: [train, test], episodes: 10, plot_episodes: [0]}
+
+methods:
+  - label: ACT (Vision-Only)
+    set: {train.policy.use_force: false}
+  - label: ACT (Vision+Force)
+    set: {}
+  - label: FACTR
+    set:
+      train.curriculum:
+        operator: {type: blur, space: latent}
+        scheduler: {type: linear, sigma0: 5.0, warmup_steps: 1000}
+    presets:
+      cpu: {train.curriculum.scheduler.warmup_steps: 100}
+
+evals:
+  - name: main
+    title: Success per object
+    set: {}
+
+presets:
+  gpu:
+    train.device: cuda
+    train.num_workers: 4
+  cpu:
+    cameras: [{type: mujoco, name: front, width: 96, height: 96}]
+    record.episodes: 16
+    record.fps: 10
+    train.policy: {type: act, preset: cpu, use_force: true, chunk_size: 10,
+                   vision: {type: vit, size: tiny, depth: 2, image_size: 96, tokens: patch}}
+    train.steps: 1000
+    train.batch_size: 32
+    train.warmup_steps: 50
+    train.val_fraction: 0.0
+    train.checkpoint_every: 1000
+    eval.episodes: 2

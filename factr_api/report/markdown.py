@@ -1,0 +1,108 @@
+"""The report: a markdown file (tables in the paper's style, plots next to it) from one or more results files."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Optional, Sequence
+
+from factr_api.report.plots import load_trace, plot_episode, plot_success
+from factr_api.report.results import EvalResults
+from factr_api.report.tables import ordered_sets, recovery_table, success_table
+
+
+def write_report(results: Sequence[EvalResults], out_dir: str | Path, title: str = "",
+                 results_paths: Optional[Sequence[str | Path]] = None, plots: bool = True,
+                 preamble: str = "", name: str = "report.md", tables: bool = True) -> Path:
+    """Write ``<out_dir>/<name>`` and its plots; return the markdown path.
+
+    `results_paths` (same order as `results`) lets episode traces, stored relative to their results file, be found
+    and plotted (one attention/torque figure per traced episode). `tables=False` leaves the success/recovery
+    tables out (a caller that writes its own tables in `preamble`).
+    """
+    if not results:
+        raise ValueError("write_report needs at least one result")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tasks = sorted({r.task for r in results})
+    sets = ordered_sets(results)
+    lines = [f"# {title or 'Evaluation: ' + ', '.join(tasks)}", ""]
+    if preamble:
+        lines += [preamble.rstrip(), ""]
+    episodes = sorted({r.episodes_per_object for r in results})
+    lines += [
+        f"Task: {', '.join(tasks)}. Episodes per object: {', '.join(map(str, episodes))}. "
+        f"Seeds: {', '.join(sorted({str(r.seed) for r in results}))}.",
+        "",
+    ]
+    if tables:
+        lines += _tables(results, sets)
+    lines += _plots(results, sets, out_dir, results_paths) if plots else []
+    lines += _runs(results)
+    path = out_dir / name
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _tables(results, sets) -> list[str]:
+    lines = [
+        "## Success per object",
+        "",
+        success_table(results, sets),
+        "",
+        "Set averages pool the set's episodes (equal to the mean of per-object rates when every object has the "
+        "same number of trials).",
+        "",
+    ]
+    if any(r.recovery for r in results):
+        lines += [
+            "## Recovery",
+            "",
+            "After the first success the object is knocked down and the second attempt is scored; counted over the "
+            "episodes whose first attempt succeeded.",
+            "",
+            recovery_table(results, sets),
+            "",
+        ]
+    return lines
+
+
+def _plots(results, sets, out_dir: Path, results_paths) -> list[str]:
+    tasks = sorted({r.task for r in results})
+    bars = plot_success(results, sets, out_dir / "success.png", title=", ".join(tasks))
+    lines = ["## Plots", "", f"![success per set]({bars.name})", ""]
+    for i, r in enumerate(results):
+        base = Path(results_paths[i]).parent if results_paths else None
+        for obj in r.objects:
+            for ep in obj.episodes:
+                if not ep.trace or base is None:
+                    continue
+                trace_path = base / ep.trace
+                if not trace_path.is_file():
+                    continue
+                png = out_dir / "plots" / f"{_slug(r.label)}_{obj.name}_ep{ep.index}.png"
+                outcome = "success" if ep.success else "failure"
+                plot_episode(load_trace(trace_path), png,
+                             title=f"{r.label} — {obj.name} ({obj.set}), episode {ep.index}: {outcome}")
+                rel = os.path.relpath(png, out_dir)
+                lines += [f"{r.label}, {obj.name} ({obj.set}), episode {ep.index} ({outcome}):", "",
+                          f"![{r.label} {obj.name} episode {ep.index}]({rel})", ""]
+    return lines
+
+
+def _runs(results) -> list[str]:
+    lines = ["## Runs", "", "| Method | Checkpoint | Policy | Wall time (s) |", "|:---|:---|:---|:---:|"]
+    for r in results:
+        policy = ", ".join(f"{k}={v}" for k, v in r.policy.items()) or "—"
+        wall = f"{r.wall_time_s:.0f}" if r.wall_time_s is not None else "—"
+        lines.append(f"| {r.label} | `{r.checkpoint}` | {policy} | {wall} |")
+    versions = {}
+    for r in results:
+        versions.update(r.versions)
+    if versions:
+        lines += ["", "Versions: " + ", ".join(f"{k} {v}" for k, v in sorted(versions.items())) + "."]
+    return lines
+
+
+def _slug(text: str) -> str:
+    return "".join(c.lower() if c.isalnum() else "_" for c in text).strip("_") or "method"

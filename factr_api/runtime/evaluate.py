@@ -1,0 +1,280 @@
+"""The eval stage: roll a checkpoint out in a sim task over object sets x seeded episodes, write ``results.json``
+and a report (table in the paper's style + attention/torque plots).
+
+Episode seeds depend only on (job seed, object name, episode index), never on the policy, so every method of an
+experiment meets the same placements. `evaluate(...)` is the Python entry point (used by
+`analysis/run_experiment.py` and the tests); `run(job, registry, console, state)` is the stage.
+"""
+
+from __future__ import annotations
+
+import time
+import zlib
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Optional
+
+import numpy as np
+
+from factr_api.errors import ConfigError, FactrError
+from factr_api.interfaces.learning import Policy
+from factr_api.report import EpisodeResult, EvalResults, ObjectResult, write_report
+from factr_api.report.tables import success_table
+from factr_api.runtime.build import build_rig
+from factr_api.runtime.rollout import run_episode, world_of
+
+
+def episode_seed(job_seed: int, object_name: str, episode: int) -> int:
+    """Stable across runs, processes and methods (crc32, not Python's salted hash)."""
+    seq = np.random.SeedSequence([int(job_seed) & 0xFFFFFFFF, zlib.crc32(object_name.encode()), int(episode)])
+    return int(seq.generate_state(1)[0])
+
+
+class ScriptedExpertPolicy(Policy):
+    """The task's scripted expert (privileged state) behind the Policy interface: the ceiling row of a report and
+    the deterministic policy the eval tests check counts with."""
+
+    type_name = "scripted_expert"
+
+    def __init__(self, task):
+        self._expert = task.expert()
+        self._world = None
+
+    @classmethod
+    def load(cls, checkpoint_path: str, device: str = "cpu"):
+        raise FactrError("the scripted expert has no checkpoint; build it with ScriptedExpertPolicy(task)")
+
+    @classmethod
+    def train(cls, job, registry, progress=None):
+        raise FactrError("the scripted expert is not trained")
+
+    @property
+    def needs_effort(self) -> bool:
+        return False
+
+    def bind(self, world, task) -> None:
+        self._world = world
+        self._expert.reset(world)
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, observation):
+        if self._world is None:
+            raise FactrError("ScriptedExpertPolicy.act before bind(world, task)")
+        q, grip = self._expert.action(self._world, float(observation["t"]))
+        q = np.asarray(q, dtype=float).reshape(-1)
+        if grip is None:
+            return q
+        return np.concatenate([q, np.atleast_1d(np.asarray(grip, dtype=float))])
+
+
+# ---------------------------------------------------------------- resolving inputs ---------------------------------
+def resolve_checkpoint(job, state: dict) -> Path:
+    path = job.eval.checkpoint or state.get("checkpoint")
+    if path is None:
+        raise ConfigError("eval.checkpoint", "no checkpoint: give eval.checkpoint, or run a train stage first")
+    path = Path(path)
+    if not path.is_file():
+        hint = " (it is a folder; give the checkpoint file inside it)" if path.is_dir() else ""
+        raise ConfigError("eval.checkpoint", f"checkpoint '{path}' does not exist{hint}")
+    return path
+
+
+def policy_class(job, registry):
+    name = job.eval.policy or (job.train.policy.type if job.train is not None else None)
+    where = "eval.policy"
+    if name is None:
+        installed = [r.type_name for r in registry.types("policy")]
+        if len(installed) != 1:
+            raise ConfigError(where, "which policy type loads this checkpoint? set eval.policy "
+                                     f"({registry.describe_choices('policy')})")
+        name = installed[0]
+    return registry.get("policy", name, where).cls
+
+
+def object_variants(task, job) -> list[tuple[str, list]]:
+    sets = []
+    for i, name in enumerate(job.eval.object_sets):
+        try:
+            variants = list(task.object_set(name))
+        except (KeyError, ValueError) as exc:
+            raise ConfigError(f"eval.object_sets.{i}", f"task '{job.task.type}' has no object set '{name}' "
+                                                       f"({exc}); use train, test, or a set under task.objects") from None
+        if not variants:
+            raise ConfigError(f"eval.object_sets.{i}", f"object set '{name}' of task '{job.task.type}' is empty; "
+                                                       f"add objects under task.objects.{name} or use train/test")
+        if job.eval.objects_per_set is not None:
+            variants = variants[: job.eval.objects_per_set]
+        sets.append((name, variants))
+    return sets
+
+
+def trained_task(policy) -> Optional[str]:
+    """The task type the checkpoint was trained on, when the policy records it (`trained_task` or
+    `metadata['task']`)."""
+    task = getattr(policy, "trained_task", None)
+    if task is None:
+        meta = getattr(policy, "metadata", None)
+        if isinstance(meta, dict):
+            task = meta.get("task")
+    if isinstance(task, dict):
+        task = task.get("type")
+    return task
+
+
+def check_task(policy, job, checkpoint: Path) -> None:
+    task = trained_task(policy)
+    if task is not None and task != job.task.type:
+        raise ConfigError("task.type", f"checkpoint '{checkpoint}' was trained for task '{task}', but this job "
+                                       f"evaluates task '{job.task.type}'; evaluate it on '{task}' or give a "
+                                       f"checkpoint trained for '{job.task.type}'")
+
+
+def check_compatible(policy, job, rig, checkpoint: Path) -> None:
+    """What the checkpoint reads and writes against this job's arms and cameras, when the policy says (`spec`
+    with `action_dim` and `cameras`): one clear error instead of a shape error mid-rollout."""
+    check_task(policy, job, checkpoint)
+    spec = getattr(policy, "spec", None)
+    dofs = [a.follower.dof for a in rig.arms]
+    action_dim = getattr(spec, "action_dim", None)
+    if action_dim is not None and action_dim not in (sum(dofs), sum(dofs) + len(dofs)):
+        raise ConfigError("task.type", f"checkpoint '{checkpoint}' predicts {action_dim} action values, but task "
+                                       f"'{job.task.type}' runs {len(dofs)} arm(s) with {sum(dofs)} joints; it was "
+                                       "trained for another task or arm set-up; evaluate it on the task it was "
+                                       "trained for")
+    wanted = list(getattr(spec, "cameras", None) or [])
+    have = [c.name for c in rig.cameras]
+    missing = [c for c in wanted if c not in have]
+    if missing:
+        raise ConfigError("cameras", f"checkpoint '{checkpoint}' reads camera(s) {missing}, but this job has "
+                                     f"{have or 'no cameras'}; add them under cameras: (same names as in training)")
+
+
+def _versions() -> dict:
+    from importlib import metadata
+
+    out = {}
+    for dist in ("factr", "factr-act", "factr-mujoco", "factr-curriculum", "torch", "mujoco", "numpy"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+def default_label(policy, checkpoint: Optional[Path]) -> str:
+    label = getattr(policy, "method_label", None)
+    if isinstance(label, str) and label:
+        return label
+    if checkpoint is not None:
+        return checkpoint.parent.name if checkpoint.parent.name not in ("", ".") else checkpoint.stem
+    return type(policy).__name__
+
+
+# ---------------------------------------------------------------- the loop -----------------------------------------
+def evaluate(job, registry, policy, *, label: str, out_dir: Path, checkpoint: Optional[Path] = None,
+             console=None, rig=None) -> tuple[EvalResults, Path]:
+    """Evaluate `policy` on every object of `job.eval.object_sets` x `job.eval.episodes` seeded episodes; write
+    ``<out_dir>/results.json`` (and traces); return the results and the results path."""
+    cfg = job.eval
+    out_dir = Path(out_dir)
+    own_rig = rig is None
+    rig = rig or build_rig(job, registry, with_leaders=False)
+    try:
+        world_of(rig)
+        sets = object_variants(rig.task, job)
+        policy_hz = (cfg.policy_hz or getattr(policy, "fps", None)
+                     or (job.record.fps if job.record is not None else None) or 30.0)
+        rate_hz = job.teleop.rate_hz
+        limit = cfg.episode_time_s or rig.task.max_duration_s
+        collision = collision_filter(job, rig)
+        results = EvalResults(task=job.task.type, label=label, checkpoint=str(checkpoint) if checkpoint else "",
+                              seed=job.seed, episodes_per_object=cfg.episodes, recovery=cfg.recovery,
+                              policy=_policy_summary(policy), versions=_versions(),
+                              created=datetime.now(timezone.utc).isoformat(timespec="seconds"))
+        start = time.perf_counter()
+        for set_name, variants in sets:
+            for variant in variants:
+                obj = ObjectResult(name=variant.name, set=set_name)
+                for e in range(cfg.episodes):
+                    seed = episode_seed(job.seed, variant.name, e)
+                    traced = e in cfg.plot_episodes
+                    out = run_episode(rig, rig.task, policy, variant, seed, rate_hz=rate_hz, policy_hz=policy_hz,
+                                      safety_cfg=job.teleop.safety, episode_time_s=limit, recovery=cfg.recovery,
+                                      recovery_time_s=cfg.recovery_time_s, record_trace=traced,
+                                      collision_filter=collision)
+                    trace_rel = None
+                    if out.trace is not None:
+                        trace_rel = f"traces/{variant.name}_ep{e}.npz"
+                        (out_dir / "traces").mkdir(parents=True, exist_ok=True)
+                        np.savez_compressed(out_dir / trace_rel, **out.trace)
+                    obj.episodes.append(EpisodeResult(
+                        index=e, seed=seed, success=out.success, duration_s=round(out.duration_s, 4),
+                        time_to_success_s=None if out.time_to_success_s is None else round(out.time_to_success_s, 4),
+                        recovery_success=out.recovery_success, trace=trace_rel, note=out.note))
+                    if console is not None:
+                        rec = "" if out.recovery_success is None else f", recovery {'ok' if out.recovery_success else 'failed'}"
+                        console.print(f"  {label}: {variant.name} ({set_name}) episode {e}: "
+                                      f"{'success' if out.success else 'failure'} after {out.duration_s:.1f} s{rec}"
+                                      + (f" [{out.note}]" if out.note else ""), highlight=False)
+                results.objects.append(obj)
+        results.wall_time_s = round(time.perf_counter() - start, 1)
+    finally:
+        if own_rig:
+            rig.close()
+    path = results.save(out_dir / "results.json")
+    return results, path
+
+
+def collision_filter(job, rig):
+    """Teleop's bimanual collision filter (arms apart, off the table), so rollouts meet the same safety path."""
+    if len(rig.arms) != 2 or not job.teleop.collision.enabled:
+        return None
+    from factr_api.safety.collision import BimanualCollisionFilter
+
+    return BimanualCollisionFilter.for_rig(rig, job.teleop.collision, 1.0 / job.teleop.rate_hz)
+
+
+def _policy_summary(policy) -> dict:
+    summary = {"class": type(policy).__name__}
+    describe = getattr(policy, "describe", None)
+    if callable(describe):
+        try:
+            summary.update(describe())
+        except Exception:  # a description must never fail an evaluation
+            pass
+    return summary
+
+
+def run(job, registry, console, state: dict) -> None:
+    cfg = job.eval
+    checkpoint = resolve_checkpoint(job, state)
+    cls = policy_class(job, registry)
+    out_dir = Path(cfg.output) if cfg.output is not None else Path(job.output_dir) / "eval"
+    rig = build_rig(job, registry, with_leaders=False)
+    try:
+        object_variants(rig.task, job)  # an empty or unknown set fails before the (slow) policy load
+        policy = cls.load(str(checkpoint), device=cfg.device)
+        check_compatible(policy, job, rig, checkpoint)
+        label = cfg.label or default_label(policy, checkpoint)
+        console.print(f"evaluating {label} ({checkpoint}) on {job.task.type}: sets {', '.join(cfg.object_sets)}, "
+                      f"{cfg.episodes} episode(s) per object{', with recovery' if cfg.recovery else ''}",
+                      highlight=False)
+        results, path = evaluate(job, registry, policy, label=label, out_dir=out_dir, checkpoint=checkpoint,
+                                 console=console, rig=rig)
+    finally:
+        rig.close()
+    state["eval_results"] = str(path)
+    console.print(success_table([results]), highlight=False, markup=False)
+    if cfg.report:
+        report = write_report([results], out_dir, title=f"{label} on {job.task.type}", results_paths=[path])
+        state["eval_report"] = str(report)
+        console.print(f"[bold green]report:[/] {report}  (results: {path})", highlight=False)
+    else:
+        console.print(f"results: {path}", highlight=False)
+
+
+def describe_outcome(results: EvalResults) -> dict[str, Any]:
+    """Per-set counts, for scripts that print a one-line summary."""
+    return {s: str(results.set_count(s)) for s in results.set_names()}

@@ -1,0 +1,295 @@
+"""The haptic loop of one teleoperation session, for one arm or two.
+
+Each tick, for every arm: read leader -> safety (follower target) -> [bimanual collision filter] -> command
+follower -> read follower and torque sources -> torque terms on one TorqueContext -> safety (fade, NaN guard,
+saturation) -> write leader torque. Then the simulated worlds advance by one tick (sim clock) or the loop waits
+for the next deadline (wall clock). Observers (the recorder) get a cheap snapshot of the tick.
+
+Every way out of `run()` — duration reached, stop requested, e-stop, an exception — goes through
+`make_safe`: leader torque off, follower holding.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+
+from factr_api.control_law import ControlLaw
+from factr_api.interfaces.control import TorqueContext
+from factr_api.interfaces.devices import Simulated
+from factr_api.runtime.clock import SimClock, WallClock
+from factr_api.runtime.telemetry import LoopTelemetry
+from factr_api.safety import ArmSupervisor, SoftEStop, TripLog, is_feedback_term, make_safe
+
+STAGES = ["operator", "leader_read", "safety_in", "collision", "follower_command", "follower_read", "torque_terms",
+          "safety_out", "leader_write", "observers", "sim_step"]
+
+
+@dataclass
+class ArmTick:
+    """What one arm did in the latest tick (read by the recorder and the display)."""
+
+    leader: object = None  # LeaderState
+    follower: object = None  # FollowerState
+    torque: Optional[object] = None  # TorqueReading from the first torque source, when configured
+    requested: Optional[np.ndarray] = None  # the leader's joint target, rad
+    requested_gripper: Optional[float] = None
+    sent: Optional[np.ndarray] = None  # the target actually commanded after safety + collision filter
+    sent_gripper: Optional[float] = None
+    leader_torque: Optional[np.ndarray] = None
+    feedback_scale: float = 0.0
+    mode: str = "holding"
+
+
+@dataclass
+class _ArmRuntime:
+    arm: object  # runtime.build.Arm
+    law: ControlLaw
+    feedback_mask: list[bool]
+    supervisor: ArmSupervisor
+    tick: ArmTick = field(default_factory=ArmTick)
+    last_follower_t: float = float("-inf")
+
+
+def _max_change(a, b) -> float:
+    return max(float(np.max(np.abs(np.asarray(x) - np.asarray(y)))) for x, y in zip(a, b))
+
+
+def sim_worlds(rig) -> list:
+    """Each distinct simulated world of the rig once (two arms sharing one MuJoCo scene are advanced once)."""
+    worlds: dict[int, Simulated] = {}
+    for arm in rig.arms:
+        for device in (arm.follower, arm.leader):
+            if device is None:
+                continue
+            world = getattr(device, "sim_world", device)
+            if isinstance(world, Simulated) or hasattr(world, "advance"):
+                worlds.setdefault(id(world), world)
+    return list(worlds.values())
+
+
+def all_simulated(rig) -> bool:
+    devices = [d for arm in rig.arms for d in (arm.follower, arm.leader) if d is not None]
+    return all(isinstance(getattr(d, "sim_world", d), Simulated) for d in devices)
+
+
+class TeleopSession:
+    def __init__(self, rig, config, *, clock=None, estop: Optional[SoftEStop] = None,
+                 trips: Optional[TripLog] = None, collision_filter=None, operator=None):
+        """`config` is a `TeleopConfig`; `collision_filter(targets: list[np.ndarray]) -> list[np.ndarray]`
+        (bimanual); `operator(t) -> None` sets simulated operators' targets before each tick."""
+        self.rig = rig
+        self.config = config
+        self.dt = 1.0 / config.rate_hz
+        simulated = all_simulated(rig) if config.clock == "auto" else config.clock == "sim"
+        self.clock = clock or (SimClock(self.dt) if simulated else WallClock(self.dt))
+        self.estop = estop or SoftEStop()
+        self.trips = trips or TripLog()
+        self.collision_filter = collision_filter
+        self.operator = operator
+        self.observers: list[Callable[["TeleopSession"], None]] = []
+        self.telemetry = LoopTelemetry(config.rate_hz, STAGES)
+        self.worlds = sim_worlds(rig) if self.clock.simulated else []
+        self._arms: list[_ArmRuntime] = []
+        for arm in rig.arms:
+            if arm.leader is None:
+                from factr_api.errors import ConfigError
+
+                raise ConfigError(f"arms.{arm.name}.leader", "a teleop session needs a leader on every arm")
+            f, ld = arm.follower, arm.leader
+            sup = ArmSupervisor(arm.name, config.safety, self.dt, f.joint_lower, f.joint_upper, f.velocity_limits,
+                                ld.torque_limits, ld.gripper_torque_limit, self.trips)
+            law = ControlLaw(arm.torque_terms, f.dof)
+            self._arms.append(_ArmRuntime(arm, law, [is_feedback_term(t) for t in arm.torque_terms], sup))
+        self.stop_requested = False
+        self.started = False
+
+    @property
+    def arm_ticks(self) -> list[ArmTick]:
+        return [a.tick for a in self._arms]
+
+    @property
+    def supervisors(self) -> list[ArmSupervisor]:
+        return [a.supervisor for a in self._arms]
+
+    def now(self) -> float:
+        return self.clock.now()
+
+    # ---- lifecycle --------------------------------------------------------------------------------------
+
+    def connect(self) -> None:
+        for arm in self.rig.arms:
+            arm.follower.connect()
+            arm.leader.connect()
+        for cam in self.rig.cameras:
+            cam.connect()
+
+    def start(self) -> None:
+        """(Re)start streaming from the current follower poses: supervisors begin holding and gate on the
+        leader/follower gap; the control law is bound and reset. Call after `connect()` and after each reset."""
+        if self.clock.simulated and self.worlds:
+            self.clock.set(max(w.sim_time for w in self.worlds))
+        t = self.now()
+        for ar in self._arms:
+            state = ar.arm.follower.read()
+            ar.tick = ArmTick(follower=state)
+            ar.last_follower_t = state.t
+            ar.supervisor.start(t, state.q)
+            ar.law.bind(ar.arm.leader, ar.arm.follower)
+            ar.law.reset()
+        if self.collision_filter is not None and hasattr(self.collision_filter, "reset"):
+            self.collision_filter.reset([ar.tick.follower.q for ar in self._arms])
+        self.started = True
+
+    def run(self, duration_s: Optional[float] = None, until: Optional[Callable[[], bool]] = None) -> str:
+        """Tick until `duration_s` (session time), `until()` is true, a stop or the e-stop. Returns why it ended.
+        Leaves the arms safe only on e-stop or error; a plain end keeps streaming state for the next episode."""
+        if not self.started:
+            self.start()
+        t_end = None if duration_s is None else self.now() + duration_s
+        try:
+            while True:
+                if self.estop.triggered:
+                    self._estop_all(self.estop.reason)
+                    return "estop"
+                if self.stop_requested:
+                    return "stopped"
+                if t_end is not None and self.now() >= t_end - 1e-9:
+                    return "duration"
+                if until is not None and until():
+                    return "done"
+                self.tick()
+        except BaseException:
+            self.shutdown()
+            raise
+
+    def shutdown(self) -> list[str]:
+        """Leader torque off, follower holding, on every arm. Never raises."""
+        return make_safe(self.rig.arms)
+
+    def _estop_all(self, reason: str) -> None:
+        t = self.now()
+        for ar in self._arms:
+            ar.supervisor.estop(t, reason)
+        self.shutdown()
+
+    # ---- one tick ---------------------------------------------------------------------------------------
+
+    def tick(self) -> None:
+        tel = self.telemetry
+        tel.begin_tick()
+        t = self.now()
+        if self.operator is not None:
+            self.operator(t)
+        tel.stage("operator")
+        targets = []
+        for ar in self._arms:
+            try:
+                ar.tick.leader = ar.arm.leader.read()
+            except Exception as exc:  # a leader that stops answering: keep the old state, it goes stale
+                self._device_error(t, ar, "leader_read_error", exc)
+            tel.stage("leader_read")
+            state = ar.tick.leader
+            ar.tick.requested = None if state is None else np.asarray(state.q, dtype=float)
+            ar.tick.requested_gripper = None if state is None else state.gripper
+            targets.append(ar.supervisor.follower_target(t, state))
+            tel.stage("safety_in")
+        if self.collision_filter is not None and all(x is not None for x in targets):
+            requested = targets
+            targets = self.collision_filter(targets)
+            self.trips.condition(bool(getattr(self.collision_filter, "active", False)), t, "both", "collision_filter",
+                                 lambda: "targets would bring the arms or the table closer than the margin; "
+                                         f"filtered (max change {_max_change(requested, targets):.3f} rad)")
+            for ar, target in zip(self._arms, targets):
+                ar.supervisor.target = np.asarray(target, dtype=float).copy()  # the next step starts from here
+        tel.stage("collision")
+        for ar, target in zip(self._arms, targets):
+            self._command(t, ar, target)
+        tel.stage("follower_command")
+        for ar in self._arms:
+            self._read_follower(t, ar)
+        tel.stage("follower_read")
+        laws = [self._law(t, ar) for ar in self._arms]
+        tel.stage("torque_terms")
+        sends = []
+        for ar, law in zip(self._arms, laws):
+            age = t - ar.last_follower_t
+            if age > self.config.safety.follower_lost_s and ar.supervisor.mode != "estopped":
+                self.estop.trigger(f"follower '{ar.arm.name}' silent for {age:.2f} s")
+            base, feedback, grip = law
+            sends.append(ar.supervisor.leader_torque(t, base, feedback, grip, age))
+        tel.stage("safety_out")
+        for ar, (tau, grip) in zip(self._arms, sends):
+            try:
+                ar.tick.leader_torque = ar.arm.leader.write_torque(tau, grip if ar.arm.leader.has_gripper else None)
+            except Exception as exc:
+                self._device_error(t, ar, "leader_write_error", exc)
+            ar.tick.feedback_scale = ar.supervisor.feedback_scale
+            ar.tick.mode = ar.supervisor.mode
+        tel.stage("leader_write")
+        # Observers see the tick before the world moves on, so a camera frame matches the recorded states.
+        for observer in self.observers:
+            observer(self)
+        tel.stage("observers")
+        for world in self.worlds:
+            world.advance(self.dt)
+        tel.stage("sim_step")
+        tel.end_tick()
+        self.clock.wait_next()
+
+    def _command(self, t: float, ar: _ArmRuntime, target) -> None:
+        follower = ar.arm.follower
+        try:
+            if ar.supervisor.take_hold_request():
+                follower.hold()
+            if target is None:
+                return
+            grip = ar.tick.requested_gripper if follower.has_gripper else None
+            sent = follower.command(target, grip, t=t)
+            ar.tick.sent, ar.tick.sent_gripper = sent.q, sent.gripper
+        except Exception as exc:
+            self._device_error(t, ar, "follower_command_error", exc)
+
+    def _read_follower(self, t: float, ar: _ArmRuntime) -> None:
+        try:
+            state = ar.arm.follower.read()
+            ar.tick.follower = state
+            # A reading counts as fresh when its timestamp moved: a frozen stream ages even if read() answers.
+            if state.t > ar.last_follower_t or not np.isfinite(ar.last_follower_t):
+                ar.last_follower_t = state.t
+            if ar.arm.torque_sources:
+                ar.tick.torque = ar.arm.torque_sources[0].read()
+        except Exception as exc:
+            self._device_error(t, ar, "follower_read_error", exc)
+
+    def _law(self, t: float, ar: _ArmRuntime):
+        """The control law split into its feedback part (faded when the follower is stale) and the rest."""
+        dof = ar.arm.follower.dof
+        if ar.tick.leader is None:
+            return np.zeros(dof), np.zeros(dof), 0.0
+        ctx = TorqueContext(t, self.dt, ar.tick.leader, ar.tick.follower, t - ar.last_follower_t,
+                            getattr(ar.arm.leader, "dynamics", None))
+        try:
+            out = ar.law.compute(ctx)
+        except Exception as exc:  # a failing term must not leave stale torque on the motors
+            self._device_error(t, ar, "torque_term_error", exc)
+            return np.full(dof, np.nan), np.zeros(dof), 0.0
+        base, feedback, grip = np.zeros(dof), np.zeros(dof), 0.0
+        for label, is_fb, term in zip(ar.law.labels, ar.feedback_mask, ar.law.terms):
+            value = out.contributions[label]
+            if term.target == "gripper":
+                grip += float(value)
+            elif is_fb:
+                feedback = feedback + value
+            else:
+                base = base + value
+        return base, feedback, grip
+
+    def _device_error(self, t: float, ar: _ArmRuntime, guard: str, exc: Exception) -> None:
+        self.trips.condition(True, t, ar.arm.name, guard, lambda: f"{type(exc).__name__}: {exc}")
+
+    def summary(self) -> dict:
+        return {"telemetry": self.telemetry.summary(), "safety": self.trips.summary(),
+                "modes": {ar.arm.name: ar.supervisor.mode for ar in self._arms}}

@@ -1,0 +1,99 @@
+"""Building a teleop session from a job: the rig, the simulated operator, the bimanual collision filter, the
+soft e-stop, and writing the session record (telemetry + safety trips) when it ends."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from factr_api.errors import ConfigError, FactrError
+from factr_api.interfaces.devices import OperatorDriven
+from factr_api.runtime.build import build_rig
+from factr_api.runtime.operator import ExpertOperator, sim_world_of
+from factr_api.runtime.session import TeleopSession
+from factr_api.safety import SoftEStop
+
+
+def make_session(job, registry, rig=None) -> TeleopSession:
+    rig = rig if rig is not None else build_rig(job, registry)
+    try:
+        operator = None
+        if rig.task is not None and all(isinstance(a.leader, OperatorDriven) for a in rig.arms):
+            operator = ExpertOperator(rig, job.teleop.operator_rate_hz)
+        collision = None
+        if len(rig.arms) == 2 and job.teleop.collision.enabled:
+            from factr_api.safety.collision import BimanualCollisionFilter
+
+            collision = BimanualCollisionFilter.for_rig(rig, job.teleop.collision, 1.0 / job.teleop.rate_hz)
+        estop = SoftEStop()
+        estop.install_signal(job.teleop.safety.estop_signal)
+        session = TeleopSession(rig, job.teleop, estop=estop, collision_filter=collision, operator=operator)
+    except BaseException:
+        rig.close()
+        raise
+    return session
+
+
+def reset_sim_episode(session: TeleopSession, variant, seed: int) -> None:
+    """Seeded task reset, leaders placed at their followers' poses, the expert reset, streaming restarted."""
+    rig = session.rig
+    world = sim_world_of(rig)
+    rig.task.reset(world, np.random.default_rng(seed), variant)
+    for arm in rig.arms:
+        reset = getattr(arm.leader, "reset_to", None)
+        if reset is not None:  # a simulated leader can be put where its follower is: no start-up alignment
+            reset(arm.follower.read().q)
+    if session.operator is not None:
+        session.operator.reset()
+    session.start()
+
+
+def object_variants(task, set_name: str):
+    try:
+        variants = task.object_set(set_name)
+    except (KeyError, ValueError) as exc:
+        raise ConfigError("record.object_set", f"unknown object set {set_name!r} ({exc})") from None
+    if not variants:
+        raise ConfigError("record.object_set", f"object set {set_name!r} is empty")
+    return variants
+
+
+def save_session(path: Path, session: TeleopSession, **extra) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    record = {**session.summary(), **extra}
+    path.write_text(json.dumps(record, indent=2, default=_jsonable) + "\n")
+    return path
+
+
+def _jsonable(value):
+    if isinstance(value, (np.generic,)):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return str(value)
+
+
+def report(console, session: TeleopSession, saved: Path) -> None:
+    tel = session.telemetry.summary()
+    rate = tel.get("achieved_rate_hz")
+    console.print(
+        f"haptic loop: {tel['ticks']} ticks at {rate or 0:.0f} Hz (target {tel['rate_hz_target']:.0f}), "
+        f"period p50 {tel.get('period_ms_p50', 0):.3f} ms p99 {tel.get('period_ms_p99', 0):.3f} ms, "
+        f"{tel['deadline_misses']} deadline misses"
+    )
+    for trip in session.trips.trips:
+        console.print(f"[yellow]safety[/] {trip.guard} [{trip.arm}] t={trip.t:.3f}s: {trip.detail}", highlight=False)
+    console.print(f"session record: {saved}")
+
+
+def fault_estop(session: TeleopSession) -> FactrError | None:
+    """A SafetyTrip when the session was e-stopped by a fault (not by the person), else None."""
+    from factr_api.errors import SafetyTrip
+
+    reason = session.estop.reason
+    if session.estop.triggered and not (reason.startswith("signal") or reason.startswith("key")):
+        return SafetyTrip("estop", reason)
+    return None

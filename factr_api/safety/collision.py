@@ -1,0 +1,138 @@
+"""Bimanual collision avoidance: the two followers' targets pass through one placo QP each tick.
+
+The QP (placo `KinematicsSolver`) has one combined model of both arms and the table with capsule geometry
+(`bimanual_model`); its task is "joints = the leaders' targets" (soft), its hard constraint placo's
+self-collision avoidance: every arm-arm and arm-table capsule pair keeps at least `min_distance`
+(constraint active below `min_distance + trigger`). When the targets are safe the solution is the targets;
+when they are not, the filtered arms slide along or stop at the margin. The solver state is the filtered
+configuration itself, so consecutive ticks move it continuously; the per-tick motion is already bounded by the
+safety supervisor's step clamp, which keeps the linearised distance constraint accurate.
+
+The paper does this with Riemannian Motion Policies; the QP does the same job with a maintained library.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import tempfile
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+
+from factr_api.errors import ConfigError
+from factr_api.safety.bimanual_model import bimanual_mjcf, joint_names
+
+PREFIXES = ("left/", "right/")
+
+
+class BimanualCollisionFilter:
+    TRIGGER_M = 0.05  # distances below min_distance + this enter the QP as constraints
+
+    def __init__(self, bases: Sequence[Sequence[float]], min_distance: float = 0.03,
+                 table_height: Optional[float] = 0.0, table_margin: float = 0.02, dt: float = 0.002):
+        import placo  # heavy, and only bimanual sessions need it
+
+        xml, pairs = bimanual_mjcf(PREFIXES, bases, table_height, table_margin, min_distance)
+        self._tmp = tempfile.TemporaryDirectory(prefix="factr-bimanual-")
+        path = Path(self._tmp.name) / "bimanual.xml"
+        path.write_text(xml)
+        with _quiet_stdout():  # placo prints every intra-arm contact of the neutral pose; we never check those
+            self.robot = placo.RobotWrapper(str(path), placo.Flags.mjcf, "")
+        names = [g.name for g in self.robot.collision_model.geometryObjects]
+        index = {n: i for i, n in enumerate(names)}
+        missing = [n for pair in pairs for n in pair if n not in index]
+        if missing:
+            raise RuntimeError(f"collision geometry missing from the placo model: {sorted(set(missing))[:5]}")
+        pairs_path = Path(self._tmp.name) / "collisions.json"
+        pairs_path.write_text(json.dumps([[index[a], index[b]] for a, b in pairs]))
+        self.robot.load_collision_pairs(str(pairs_path))
+        self.n_pairs = len(pairs)
+        self.joints = [joint_names(p) for p in PREFIXES]
+        self.min_distance = min_distance
+        solver = self.robot.make_solver()
+        solver.mask_fbase(True)
+        solver.dt = dt
+        solver.enable_joint_limits(True)
+        self.task = solver.add_joints_task()
+        self.task.configure("leader targets", "soft", 1.0)
+        avoid = solver.add_avoid_self_collisions_constraint()
+        avoid.self_collisions_margin = min_distance
+        avoid.self_collisions_trigger = self.TRIGGER_M
+        avoid.configure("arms and table apart", "hard", 1.0)
+        self.solver = solver
+        self.active = False  # True on ticks where the filtered target differs from the request
+
+    @classmethod
+    def for_rig(cls, rig, config, dt: float) -> "BimanualCollisionFilter":
+        bases = config.bases if config.bases is not None else _bases_from_sim(rig)
+        if bases is None:
+            raise ConfigError("teleop.collision.bases", "bimanual collision filtering needs each arm's base pose "
+                                                        "[x, y, z, yaw] (m, rad); the followers do not report one")
+        for arm in rig.arms:
+            if arm.follower.dof != 7:
+                raise ConfigError("teleop.collision", f"the collision model is of two Pandas; arm '{arm.name}' has "
+                                                      f"{arm.follower.dof} joints (set teleop.collision.enabled: false)")
+        return cls(bases, config.min_distance, config.table_height, config.table_margin, dt)
+
+    def reset(self, qs: Sequence[np.ndarray]) -> None:
+        """Start from the followers' measured configurations."""
+        for names, q in zip(self.joints, qs):
+            for name, value in zip(names, q):
+                self.robot.set_joint(name, float(value))
+        self.robot.update_kinematics()
+
+    def __call__(self, targets: Sequence[np.ndarray]) -> list[np.ndarray]:
+        for names, q in zip(self.joints, targets):
+            for name, value in zip(names, q):
+                self.task.set_joint(name, float(value))
+        self.solver.solve(True)
+        self.robot.update_kinematics()
+        out = [np.array([self.robot.get_joint(n) for n in names]) for names in self.joints]
+        self.active = any(float(np.max(np.abs(o - np.asarray(t)))) > 1e-3 for o, t in zip(out, targets))
+        return out
+
+    def min_distance_at(self, qs: Optional[Sequence[np.ndarray]] = None) -> float:
+        """Smallest capsule distance (m) over the checked pairs, at `qs` or at the filter's current state."""
+        if qs is not None:
+            saved = [[self.robot.get_joint(n) for n in names] for names in self.joints]
+            self.reset(qs)
+        d = min(x.min_distance for x in self.robot.distances())
+        if qs is not None:
+            self.reset(saved)
+        return float(d)
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence C-level stdout (file descriptor 1) for the duration."""
+    import os
+    import sys
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def _bases_from_sim(rig) -> Optional[list[list[float]]]:
+    """Base poses of the arms in a MuJoCo follower world: each arm's root body position and yaw."""
+    world = getattr(rig.arms[0].follower, "sim_world", None)
+    if world is None or not hasattr(world, "arm"):
+        return None
+    world.ensure_ready()
+    bases = []
+    for i in range(len(rig.arms)):
+        handle = world.arm(i)
+        body = world.model.body(handle.prefix + handle.model.root_body)
+        pos = world.data.xpos[body.id]
+        w, x, y, z = world.data.xquat[body.id]
+        bases.append([float(pos[0]), float(pos[1]), float(pos[2]), float(np.arctan2(2 * (w * z + x * y),
+                                                                                      1 - 2 * (y * y + z * z)))])
+    return bases

@@ -1,0 +1,1 @@
+"""factr follower plugin for Franka Panda / FR3 arms over FCI (pylibfranka)."""

@@ -1,0 +1,159 @@
+"""The 1 kHz control process: owns the pylibfranka connection, tracks the shared target, publishes state.
+
+It runs in a spawned process of its own because pylibfranka's blocking calls hold the GIL: in a thread they
+would stall the teleop loop, and the teleop loop's Python work would jitter the 1 kHz loop into reflexes.
+
+Messages to the parent, one JSON line each on an inherited pipe: ``["ready", info]``, ``["recovered", text]``,
+``["error", category, text]``, ``["stopped", ""]``. Every exit path ends the motion: libfranka stops the arm
+when a motion ends or its packets stop, and the robot then holds with its brakes engaged or internal
+controller active — never drifting.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+from factr_franka import errors
+from factr_franka.impedance import JointImpedanceLaw
+from factr_franka.limits import MODELS
+from factr_franka.rate_limiter import MotionState, TargetInterpolator, limit_rate
+from factr_franka.shared_state import SharedBlock
+
+NOMINAL_DT = 0.001
+
+
+def main(config: dict, block: SharedBlock, send, parent_pid: int) -> None:
+    """Connect, configure and run until stopped. `send(message)` reports to the parent."""
+    robot = None
+    try:
+        import pylibfranka as fr
+
+        rt = fr.RealtimeConfig.kEnforce if config["realtime"] == "enforce" else fr.RealtimeConfig.kIgnore
+        robot = fr.Robot(config["robot_ip"], rt)
+        state = robot.read_once()
+        problem = errors.mode_problem(str(state.robot_mode))
+        if problem is not None:
+            raise errors.RobotNotReady(*problem)
+        c = config["collision"]
+        robot.set_collision_behavior(c["lower_torque"], c["upper_torque"], c["lower_force"], c["upper_force"])
+        if config["control_mode"] == "position":
+            robot.set_joint_impedance(config["internal_stiffness"])
+        _publish(block, state, np.zeros(7), np.asarray(state.q), ticks=0)
+        send(["ready", {"q": list(state.q), "mode": str(state.robot_mode)}])
+        _run_with_recovery(fr, robot, config, block, send, parent_pid)
+        send(["stopped", ""])
+    except BaseException as exc:  # noqa: BLE001 - every failure must reach the parent as a message
+        category, text = errors.describe(exc, config["robot_ip"])
+        try:
+            send(["error", category, text])
+        except Exception:
+            pass
+    finally:
+        if robot is not None:
+            try:
+                robot.stop()
+            except Exception:
+                pass
+
+
+def _run_with_recovery(fr, robot, config, block, send, parent_pid) -> None:
+    recoveries = 0
+    while True:
+        try:
+            _control(fr, robot, config, block, parent_pid)
+            return
+        except fr.ControlException as exc:
+            if not config["auto_recover"] or recoveries >= config["max_recoveries"]:
+                raise
+            recoveries += 1
+            block.write("child_gen", recoveries=recoveries)
+            send(["recovered", f"reflex '{exc}', automatic error recovery {recoveries}"])
+            robot.automatic_error_recovery()
+
+
+def _control(fr, robot, config, block: SharedBlock, parent_pid: int) -> None:
+    """One motion: start control, track targets until asked to stop, then end the motion cleanly."""
+    limits = MODELS[config["model"]].scaled(
+        config["velocity_scale"], config["acceleration_scale"], config["jerk_scale"]
+    )
+    torque_mode = config["control_mode"] == "torque"
+    law = JointImpedanceLaw(config["stiffness"], config["damping"], limits)
+    model = robot.load_model() if torque_mode and config["coriolis_compensation"] else None
+    if torque_mode:
+        active = robot.start_torque_control()
+    else:
+        active = robot.start_joint_position_control(fr.ControllerMode.JointImpedance)
+    state, period = active.readOnce()
+    now = time.monotonic()
+    # Start from where the arm is; a target commanded before (or before a recovery) is not jumped to: the
+    # next command() continues from here through the rate limiter.
+    ref = MotionState.at_rest(np.asarray(state.q_d if not torque_mode else state.q))
+    interp = TargetInterpolator(ref.q, now)
+    seen_target = block.get("target_seq")
+    seen_hold = block.get("hold_seq")
+    ticks = 0
+    while True:
+        ticks += 1
+        now = time.monotonic()
+        shared = block.read("parent_gen", "target_q", "target_seq", "hold_seq", "stop", tries=3)
+        stop = False
+        if shared is not None:  # else the parent is mid-write: keep last tick's target
+            stop = shared["stop"][0] > 0
+            if shared["hold_seq"][0] != seen_hold:
+                seen_hold, seen_target = shared["hold_seq"][0], shared["target_seq"][0]
+                interp.reset(ref.q, now)  # goal := where the reference is; the limiter brakes to it
+            elif shared["target_seq"][0] != seen_target:
+                seen_target = shared["target_seq"][0]
+                interp.push(shared["target_q"], now)
+        if ticks % 100 == 0 and os.getppid() != parent_pid:
+            stop = True  # the parent died: nobody is commanding this arm any more
+        dt = period.to_sec() or NOMINAL_DT
+        ref = limit_rate(limits, interp.sample(now), ref, dt, interp.velocity(now))
+        q, dq = np.asarray(state.q), np.asarray(state.dq)
+        if torque_mode:
+            coriolis = model.coriolis(state) if model is not None else None
+            tau = law(ref, q, dq, dt, coriolis)
+            command = fr.Torques(tau.tolist())
+        else:
+            tau = np.zeros(7)
+            command = fr.JointPositions(ref.q.tolist())
+        if stop:
+            command.motion_finished = True
+            active.writeOnce(command)
+            return
+        active.writeOnce(command)
+        _publish(block, state, tau, ref.q, ticks)
+        state, period = active.readOnce()
+
+
+def _publish(block: SharedBlock, state, tau_cmd, q_ref, ticks: int) -> None:
+    block.write(
+        "child_gen", q=state.q, dq=state.dq, tau_ext=state.tau_ext_hat_filtered, tau_cmd=tau_cmd, q_ref=q_ref,
+        state_t=time.monotonic(), ticks=ticks,
+    )
+
+
+def _entry() -> None:
+    """``python -m factr_franka.control_process SHM_PATH PARENT_PID MSG_FD`` with the config JSON on stdin."""
+    config = json.loads(sys.stdin.read())
+    path, parent_pid, fd = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+    out = os.fdopen(fd, "w", buffering=1)
+
+    def send(message) -> None:
+        out.write(json.dumps(message) + "\n")
+        out.flush()
+
+    block = SharedBlock.attach(path)
+    try:
+        main(config, block, send, parent_pid)
+    finally:
+        out.close()
+
+
+if __name__ == "__main__":
+    _entry()

@@ -1,0 +1,73 @@
+"""A franky-sim robot server on 127.0.0.1 for the tests, in a subprocess (see franky_sim_server.py)."""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+HOST = "127.0.0.1"  # loopback only: the tests never talk to any other address
+SERVER = Path(__file__).with_name("franky_sim_server.py")
+
+
+def _port_free(port: int) -> bool:
+    with socket.socket() as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind((HOST, port))
+            return True
+        except OSError:
+            return False
+
+
+class SimServer:
+    """One simulated robot. `stop()` kills it (as a robot that loses power or its link would vanish)."""
+
+    def __init__(self, *args: str):
+        deadline = time.monotonic() + 10
+        while not (_port_free(1337) and _port_free(1338)) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        self.proc = subprocess.Popen(
+            [sys.executable, str(SERVER), *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        )
+        deadline = time.monotonic() + 60
+        line = ""
+        while time.monotonic() < deadline:
+            line = self.proc.stdout.readline()
+            if line.strip() == "READY" or not line:
+                break
+        if line.strip() != "READY":
+            self.stop()
+            pytest.fail(f"franky-sim server did not start: {line}")
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait(timeout=10)
+        if self.proc.stdout:
+            self.proc.stdout.close()
+
+
+@pytest.fixture
+def sim_server():
+    started = []
+
+    def start(*args: str) -> SimServer:
+        server = SimServer(*args)
+        started.append(server)
+        return server
+
+    yield start
+    for server in started:
+        server.stop()
+
+
+@pytest.fixture(scope="module")
+def shared_sim_server():
+    server = SimServer()
+    yield server
+    server.stop()

@@ -1,0 +1,61 @@
+"""Offscreen camera of the MuJoCo world (EGL; Mesa's software renderer on CPU machines)."""
+
+from __future__ import annotations
+
+import os
+
+from factr_api.errors import ConfigError
+from factr_api.interfaces import Camera
+from factr_api.types import Frame
+from factr_mujoco.configs import MujocoCameraConfig
+from factr_mujoco.world import EXTRAS_KEY
+
+
+class MujocoCamera(Camera):
+    """Renders the shared world on `read()`: the frame shows the current simulated state (no exposure wait).
+    The camera name is checked against the scene at build time."""
+
+    type_name = "mujoco"
+    Config = MujocoCameraConfig
+
+    def __init__(self, config: MujocoCameraConfig, world, path: str = "camera"):
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        self.config = config
+        self.world = world
+        if config.name not in world.camera_names:
+            raise ConfigError(f"{path}.name", f"the scene has no camera '{config.name}'. Cameras: "
+                                              f"{', '.join(world.camera_names)}")
+        self._index = 0
+
+    @classmethod
+    def from_config(cls, config, ctx=None):
+        world = None if ctx is None else ctx.extras.get(EXTRAS_KEY)
+        if world is None:
+            raise ConfigError("cameras", "a mujoco camera renders the MuJoCo world; configure a follower of "
+                                         "type 'mujoco' in the same job")
+        index = sum(1 for k in ctx.extras if k.startswith("mujoco_camera_"))
+        ctx.extras[f"mujoco_camera_{index}"] = True
+        return cls(config, world, f"cameras.{index}")
+
+    @property
+    def name(self) -> str:
+        return self.config.name
+
+    @property
+    def width(self) -> int:
+        return self.config.width
+
+    @property
+    def height(self) -> int:
+        return self.config.height
+
+    @property
+    def sim_world(self):
+        return self.world
+
+    def read(self) -> Frame:
+        self.world.ensure_ready()
+        image = self.world.render(self.config.name, self.config.width, self.config.height)
+        frame = Frame(t=self.world.sim_time, image=image.copy(), camera=self.config.name, index=self._index)
+        self._index += 1
+        return frame

@@ -1,0 +1,110 @@
+"""The MuJoCo follower: one arm of the shared world, joint-impedance controlled, reporting contact torque."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from factr_api.interfaces import Follower, Simulated
+from factr_api.types import FollowerState, JointCommand
+from factr_mujoco.arms import arm_model
+from factr_mujoco.configs import MujocoFollowerConfig
+from factr_mujoco.world import MujocoWorld
+
+
+class MujocoFollower(Follower, Simulated):
+    """`sim_world` is the shared `MujocoWorld`; the runtime advances it once per tick. `advance(dt)` here
+    advances that same world (for a job with one device); with two arms call it on the world, not per arm."""
+
+    type_name = "mujoco"
+    Config = MujocoFollowerConfig
+    has_gripper = True
+    provides_tau_ext = True
+
+    def __init__(self, config: MujocoFollowerConfig, world: Optional[MujocoWorld] = None, arm_index: int = 0,
+                 path: str = "follower"):
+        self.config = config
+        self._model = arm_model(config.arm, f"{path}.arm")
+        if world is None:
+            world = MujocoWorld()
+        world.add_arm(arm_index, config, path)
+        self.world = world
+        self.arm_index = arm_index
+        self._last_t = 0.0
+
+    @classmethod
+    def from_config(cls, config, ctx=None):
+        if ctx is None:
+            return cls(config)
+        return cls(config, MujocoWorld.shared(ctx), ctx.arm_index, f"arms.{ctx.arm_index}.follower")
+
+    @property
+    def sim_world(self) -> MujocoWorld:
+        return self.world
+
+    @property
+    def handle(self):
+        return self.world.arm(self.arm_index)
+
+    # -- limits ----------------------------------------------------------------------------------------------
+    @property
+    def dof(self) -> int:
+        return self._model.dof
+
+    @property
+    def joint_names(self) -> list[str]:
+        return list(self._model.joints)
+
+    @property
+    def joint_lower(self) -> np.ndarray:
+        return self._model.lower.copy()
+
+    @property
+    def joint_upper(self) -> np.ndarray:
+        return self._model.upper.copy()
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        return self._model.velocity_limits.copy()
+
+    @property
+    def torque_limits(self) -> np.ndarray:
+        return self._model.torque_limits.copy()
+
+    # -- device ----------------------------------------------------------------------------------------------
+    def connect(self) -> None:
+        self.world.ensure_ready()
+
+    def read(self) -> FollowerState:
+        self.world.ensure_ready()
+        h = self.handle
+        d = self.world.data
+        finger_q = d.qpos[h.finger_qpos]
+        effort = np.abs(d.actuator_force[h.finger_actuators])
+        return FollowerState(
+            t=self.world.sim_time, q=h.q(), dq=h.dq(), tau_ext=h.sensor.value.copy(),
+            gripper=h.gripper.position(finger_q),
+            gripper_current=float(np.mean(effort) * self.config.gripper_amps_per_newton),
+        )
+
+    def _command_impl(self, command: JointCommand) -> None:
+        self.world.ensure_ready()
+        h = self.handle
+        h.controller.target = command.q.copy()
+        if command.gripper is not None:
+            h.gripper.command = float(command.gripper)
+
+    def hold(self) -> None:
+        if not self.world.compiled:
+            return
+        h = self.handle
+        h.controller.reset(h.q())
+
+    # -- simulation ------------------------------------------------------------------------------------------
+    def advance(self, dt: float) -> None:
+        self.world.advance(dt)
+
+    @property
+    def sim_time(self) -> float:
+        return self.world.sim_time

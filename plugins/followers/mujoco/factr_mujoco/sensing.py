@@ -1,0 +1,84 @@
+"""External joint torque from contacts, and the sensor model that makes it look like a real arm's estimate.
+
+`contact_joint_torques` sums, over the active contacts that touch an arm, Jᵀ f: the translational Jacobian of
+the arm body at the contact point times the contact force on that body (plus the rotational part for torsional
+and rolling friction). Joint-limit and other constraints never enter, because only contacts are summed; forces
+between two bodies of the same arm are internal and skipped.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def contact_joint_torques(model, data, body_arm: np.ndarray, arm_dofs: list[np.ndarray]) -> list[np.ndarray]:
+    """Per arm, the joint torques (N·m) that contacts exert on it. `body_arm[b]` is the arm index owning body
+    `b` (-1 for none); `arm_dofs[k]` the dof addresses of arm k's joints."""
+    import mujoco
+
+    out = [np.zeros(len(d)) for d in arm_dofs]
+    if data.ncon == 0:
+        return out
+    wrench = np.zeros(6)
+    jacp = np.zeros((3, model.nv))
+    jacr = np.zeros((3, model.nv))
+    for i in range(data.ncon):
+        con = data.contact[i]
+        if con.efc_address < 0:  # excluded or inactive contact: no force
+            continue
+        b1 = model.geom_bodyid[con.geom1]
+        b2 = model.geom_bodyid[con.geom2]
+        a1, a2 = body_arm[b1], body_arm[b2]
+        if a1 == a2:
+            continue  # not an arm contact, or internal to one arm
+        mujoco.mj_contactForce(model, data, i, wrench)
+        frame = con.frame.reshape(3, 3)  # rows: normal (geom1 -> geom2), tangents
+        force_on_2 = frame.T @ wrench[:3]
+        torque_on_2 = frame.T @ wrench[3:]
+        for arm, body, sign in ((a1, b1, -1.0), (a2, b2, 1.0)):
+            if arm < 0:
+                continue
+            mujoco.mj_jac(model, data, jacp, jacr, con.pos, body)
+            dofs = arm_dofs[arm]
+            out[arm] += sign * (jacp[:, dofs].T @ force_on_2 + jacr[:, dofs].T @ torque_on_2)
+    return out
+
+
+class TorqueSensorModel:
+    """bias + first-order low-pass(raw + white noise), sampled once per control tick.
+
+    A Franka's estimated external torque carries offsets of a few tenths of a N·m that drift between sessions
+    and noise of about 0.1 N·m; the defaults follow that. `seed` makes a run repeatable: the bias is drawn at
+    `reset` and the noise from the same generator.
+    """
+
+    def __init__(self, dof: int, control_dt: float, bias_std: float = 0.2, noise_std: float = 0.05,
+                 lowpass_hz: float = 50.0, bias=None):
+        self.dof = dof
+        self.dt = control_dt
+        self.bias_std = bias_std
+        self.noise_std = noise_std
+        self.fixed_bias = None if bias is None else np.asarray(bias, dtype=float)
+        self.alpha = 1.0 if lowpass_hz <= 0 else control_dt / (control_dt + 1.0 / (2 * np.pi * lowpass_hz))
+        self.bias = np.zeros(dof)
+        self.value = np.zeros(dof)
+        self.raw = np.zeros(dof)
+        self._rng = np.random.default_rng(0)
+        self._filtered = np.zeros(dof)
+
+    def reset(self, seed: int) -> None:
+        self._rng = np.random.default_rng(seed)
+        if self.fixed_bias is not None:
+            self.bias = self.fixed_bias.copy()
+        else:
+            self.bias = self._rng.normal(0.0, self.bias_std, self.dof) if self.bias_std > 0 else np.zeros(self.dof)
+        self._filtered = np.zeros(self.dof)
+        self.raw = np.zeros(self.dof)
+        self.value = self.bias.copy()
+
+    def update(self, raw: np.ndarray) -> np.ndarray:
+        self.raw = raw
+        noisy = raw + (self._rng.normal(0.0, self.noise_std, self.dof) if self.noise_std > 0 else 0.0)
+        self._filtered = self._filtered + self.alpha * (noisy - self._filtered)
+        self.value = self._filtered + self.bias
+        return self.value

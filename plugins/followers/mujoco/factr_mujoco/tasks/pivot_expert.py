@@ -1,0 +1,106 @@
+"""Scripted pivot expert with privileged state.
+
+Fingers closed and pointing down. It pushes the object's far end face until the near end meets the wall, then
+drives the contact point along the arc the end face takes when the object rotates about its bottom edge in the
+table-wall corner: pressing into the face (normal force) while moving up along it, so friction lifts the far end.
+Past 65° it pushes the object's back face near the top toward the wall until it stands, then backs off.
+The commanded angle runs ahead of the measured one by at most 15°, so the finger never leaves the object behind.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from factr_api.interfaces import ScriptedExpert
+from factr_mujoco.ik import down_rotation
+from factr_mujoco.tasks.motion import CartesianMover
+from factr_mujoco.tasks.pivot import lying_frame
+
+FINGER_HALF = 0.011  # m, from the TCP axis to the finger's pushing face
+UP = np.array([0.0, 0.0, 1.0])
+PIVOT_RATE = np.radians(40.0)  # rad/s of commanded rotation
+LEAD = np.radians(15.0)
+LEVER_FROM = np.radians(20.0)  # from here a horizontal push on the far edge lifts it
+
+
+def _frame(theta: float, d: np.ndarray):
+    """Unit axis (near end -> far end) and top normal of an object rotated by `theta` from lying flat."""
+    axis = -np.cos(theta) * d + np.sin(theta) * UP
+    normal = np.sin(theta) * d + np.cos(theta) * UP
+    return axis, normal
+
+
+class PivotExpert(ScriptedExpert):
+    def __init__(self, task):
+        self.task = task
+
+    def reset(self, world) -> None:
+        self.mover = CartesianMover(world, 0, down_rotation(0.0), speed=0.25)
+        self.phase = "approach"
+        self.phi = 0.0
+        self.t_last = None
+
+    def _measure(self, world):
+        pos, _ = world.object_pose()
+        axis = self.task.long_axis(world)
+        if axis[0] > 0:  # point from the wall end to the far end (the wall is at +x)
+            axis = -axis
+        horiz = np.array([axis[0], axis[1], 0.0])
+        d = -horiz / max(np.linalg.norm(horiz), 1e-6)
+        theta = float(np.arctan2(axis[2], max(float(np.dot(-axis, d)), 1e-9)))
+        return pos, axis, d, theta
+
+    def action(self, world, t: float):
+        half_len, half_thick, _, _ = lying_frame(self.task.variant)
+        dt = 0.0 if self.t_last is None else t - self.t_last
+        self.t_last = t
+        pos, axis, d, theta = self._measure(world)
+        _, normal = _frame(theta, d)
+        far_face = pos + half_len * axis
+        push_height = 0.3 * half_thick  # above the object's mid-plane, on the end face
+        speed = None
+        if self.phase == "approach":
+            goal = far_face - d * (FINGER_HALF + 0.03) + UP * (half_thick + 0.06)
+            if self.mover.at(goal):
+                self.phase = "descend"
+        elif self.phase == "descend":
+            goal = far_face - d * (FINGER_HALF + 0.03) + UP * push_height
+            if self.mover.at(goal):
+                self.phase = "slide"
+        elif self.phase == "slide":
+            goal = far_face + UP * push_height - d * FINGER_HALF + d * 0.012
+            near_end = pos - half_len * axis
+            if np.dot(near_end, d) > np.dot(self._wall_point(), d) - 0.004:
+                self.phase = "pivot"
+                self.corner = near_end - half_thick * normal
+                self.phi = theta
+            speed = 0.1
+        elif self.phase == "pivot":  # lift the far end by friction: press its end face while moving up along it
+            self.phi = min(self.phi + PIVOT_RATE * dt, theta + LEAD)
+            a, n = _frame(self.phi, d)
+            contact = self.corner + 2 * half_len * a + (half_thick + push_height) * n
+            goal = contact + a * FINGER_HALF - a * 0.012
+            if theta > LEVER_FROM:
+                self.phase, self.phi = "lever", theta
+            speed = 0.3
+        elif self.phase == "lever":
+            # push horizontally just above the raised far bottom edge: the lever arm is the edge's height
+            self.phi = min(self.phi + PIVOT_RATE * dt, theta + LEAD, np.radians(90.0))
+            a, _ = _frame(self.phi, d)
+            edge = self.corner + 2 * half_len * a
+            goal = edge - d * FINGER_HALF + d * 0.015 + UP * 0.012
+            if self.task.tilt_deg(world) < 4.0:
+                self.phase, self.retreat_from = "retreat", self.mover.point.copy()
+            speed = 0.3
+        elif self.phase == "retreat":  # straight back first, so friction does not drag the object along
+            goal = self.retreat_from - d * 0.06
+            if self.mover.at(goal):
+                self.phase = "release"
+            speed = 0.15
+        else:  # then up and away
+            goal = self.retreat_from - d * 0.1 + UP * 0.1
+        q = self.mover.step(goal, t, speed)
+        return q, np.array([1.0])
+
+    def _wall_point(self) -> np.ndarray:
+        return np.array([self.task.wall_x, 0.0, 0.0])

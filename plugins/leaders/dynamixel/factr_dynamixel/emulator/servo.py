@@ -1,0 +1,186 @@
+"""One emulated X-series servo: its control table and a simple motor model.
+
+Model: the output shaft is an inertia ``J`` with viscous damping ``b`` and Coulomb friction; the motor torque is
+``kt * I`` with ``I`` the commanded current, clipped at Current Limit(38). Current mode applies Goal Current;
+the position modes run a PD loop on Goal Position that is also current-limited (enough for a follower gripper).
+With torque off, or after the bus watchdog tripped, the motor produces nothing and the joint is back-drivable.
+An external torque (an operator's hand, gravity, a simulated arm) can be applied per servo.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+from factr_dynamixel import control_table as ct
+from factr_dynamixel import protocol as proto
+from factr_dynamixel.control_table import ServoModel, servo_model, to_signed, to_unsigned
+
+TABLE_SIZE = 700
+# Registers the host may write, with their size; everything else is read-only (Access Error).
+_WRITABLE = {
+    ct.ID: 1, ct.BAUD_RATE: 1, ct.RETURN_DELAY_TIME: 1, ct.DRIVE_MODE: 1, ct.OPERATING_MODE: 1,
+    ct.HOMING_OFFSET: 4, ct.CURRENT_LIMIT: 2, ct.TORQUE_ENABLE: 1, ct.LED: 1, ct.STATUS_RETURN_LEVEL: 1,
+    ct.BUS_WATCHDOG: 1, ct.GOAL_PWM: 2, ct.GOAL_CURRENT: 2, ct.GOAL_VELOCITY: 4, ct.GOAL_POSITION: 4,
+}
+_GOALS = (ct.GOAL_PWM, ct.GOAL_CURRENT, ct.GOAL_VELOCITY, ct.GOAL_POSITION)
+WATCHDOG_TRIPPED = 0xFF
+
+
+@dataclass
+class MotorParams:
+    inertia: float = 2e-3  # kg·m², reflected rotor + the link it moves
+    damping: float = 0.05  # N·m·s/rad
+    coulomb: float = 0.005  # N·m
+    position_kp: float = 8.0  # N·m/rad, position modes
+    position_kd: float = 0.15  # N·m·s/rad
+
+
+class EmulatedServo:
+    def __init__(self, dxl_id: int, model: str | ServoModel, position_rad: float = math.pi,
+                 motor: Optional[MotorParams] = None, baud_register: int = 6):
+        self.model = model if isinstance(model, ServoModel) else servo_model(model)
+        self.motor = motor or MotorParams()
+        self.table = bytearray(TABLE_SIZE)
+        self._set(ct.MODEL_NUMBER, 2, self.model.model_number)
+        self._set(ct.FIRMWARE_VERSION, 1, 52)
+        self._set(ct.ID, 1, dxl_id)
+        self._set(ct.BAUD_RATE, 1, baud_register)
+        self._set(ct.RETURN_DELAY_TIME, 1, 0)
+        self._set(ct.OPERATING_MODE, 1, ct.MODE_POSITION)  # factory default
+        self._set(ct.CURRENT_LIMIT, 2, self.model.current_limit_raw)
+        self._set(ct.STATUS_RETURN_LEVEL, 1, 2)
+        self.q = float(position_rad)  # output shaft angle, rad (raw position * 2π/4096)
+        self.dq = 0.0
+        self.external_torque = 0.0  # N·m applied by the outside world
+        self.current_a = 0.0  # what the motor draws now
+        self.last_instruction_t = 0.0
+        self.time = 0.0
+
+    # -- registers ------------------------------------------------------------------------------------------
+    @property
+    def dxl_id(self) -> int:
+        return self.table[ct.ID]
+
+    def _get(self, addr: int, size: int, signed: bool = False) -> int:
+        v = int.from_bytes(self.table[addr:addr + size], "little")
+        return to_signed(v, size) if signed else v
+
+    def _set(self, addr: int, size: int, value: int) -> None:
+        self.table[addr:addr + size] = to_unsigned(int(value), size).to_bytes(size, "little")
+
+    def register(self, addr: int, size: int, signed: bool = False) -> int:
+        self._refresh_present()
+        return self._get(addr, size, signed)
+
+    @property
+    def torque_enabled(self) -> bool:
+        return bool(self.table[ct.TORQUE_ENABLE])
+
+    @property
+    def hardware_error(self) -> int:
+        return self.table[ct.HARDWARE_ERROR_STATUS]
+
+    @hardware_error.setter
+    def hardware_error(self, bits: int) -> None:
+        self.table[ct.HARDWARE_ERROR_STATUS] = bits & 0xFF
+        if bits:  # a hardware error switches the torque off, like the real firmware's shutdown
+            self.table[ct.TORQUE_ENABLE] = 0
+
+    @property
+    def watchdog_tripped(self) -> bool:
+        return self.table[ct.BUS_WATCHDOG] == WATCHDOG_TRIPPED
+
+    @property
+    def goal_current_raw(self) -> int:
+        return self._get(ct.GOAL_CURRENT, 2, signed=True)
+
+    def status_error(self, number: int = 0) -> int:
+        return number | (ct.STATUS_ALERT_BIT if self.hardware_error else 0)
+
+    def _refresh_present(self) -> None:
+        self._set(ct.PRESENT_POSITION, 4, round(self.q / ct.RAD_PER_PULSE))
+        self._set(ct.PRESENT_VELOCITY, 4, round(self.dq / ct.RAD_S_PER_VELOCITY_UNIT))
+        self._set(ct.PRESENT_CURRENT, 2, round(self.current_a / self.model.current_unit_a))
+        self._set(ct.REALTIME_TICK, 2, int(self.time * 1000) % 32768)
+        self._set(ct.MOVING, 1, int(abs(self.dq) > 0.02))
+        self._set(ct.PRESENT_INPUT_VOLTAGE, 2, 120)
+        self._set(ct.PRESENT_TEMPERATURE, 1, 32)
+
+    def read(self, addr: int, length: int) -> tuple[int, bytes]:
+        if addr < 0 or length < 0 or addr + length > TABLE_SIZE:
+            return proto.ERR_DATA_RANGE, b""
+        self._refresh_present()
+        return 0, bytes(self.table[addr:addr + length])
+
+    def write(self, addr: int, data: bytes) -> int:
+        """Apply a write; returns the Protocol 2.0 error number (0 = applied)."""
+        end = addr + len(data)
+        pos = addr
+        while pos < end:  # every register touched must be writable, and written whole
+            size = _WRITABLE.get(pos)
+            if size is None or pos + size > end:
+                return proto.ERR_ACCESS
+            pos += size
+        if addr < ct.EEPROM_END and self.torque_enabled:
+            return proto.ERR_ACCESS  # EEPROM is locked while torque is on
+        if self.watchdog_tripped and any(addr <= g < end for g in _GOALS):
+            return proto.ERR_ACCESS  # goals are read-only until the watchdog error is cleared
+        if addr <= ct.GOAL_CURRENT < end:
+            goal = to_signed(int.from_bytes(data[ct.GOAL_CURRENT - addr:ct.GOAL_CURRENT - addr + 2], "little"), 2)
+            if abs(goal) > self._get(ct.CURRENT_LIMIT, 2):
+                return proto.ERR_DATA_LIMIT
+        if addr <= ct.TORQUE_ENABLE < end and data[ct.TORQUE_ENABLE - addr] and self.hardware_error:
+            return proto.ERR_RESULT_FAIL  # cannot enable torque until rebooted
+        torque_was_on = self.torque_enabled
+        self.table[addr:end] = data
+        if not torque_was_on and self.torque_enabled and not addr <= ct.GOAL_POSITION < end:
+            # switching torque on in a position mode holds the present pose, as the real servo does
+            self._set(ct.GOAL_POSITION, 4, round(self.q / ct.RAD_PER_PULSE))
+        return 0
+
+    def reboot(self) -> None:
+        self.table[ct.HARDWARE_ERROR_STATUS] = 0
+        self.table[ct.TORQUE_ENABLE] = 0
+        self.table[ct.BUS_WATCHDOG] = 0
+        self._set(ct.GOAL_CURRENT, 2, 0)
+
+    # -- physics --------------------------------------------------------------------------------------------
+    def check_watchdog(self, now: float) -> None:
+        value = self.table[ct.BUS_WATCHDOG]
+        if self.torque_enabled and 1 <= value <= 127 and now - self.last_instruction_t > value * 0.020:
+            self.table[ct.BUS_WATCHDOG] = WATCHDOG_TRIPPED
+
+    def commanded_current(self) -> float:
+        if not self.torque_enabled or self.watchdog_tripped or self.hardware_error:
+            return 0.0
+        limit = self._get(ct.CURRENT_LIMIT, 2) * self.model.current_unit_a
+        mode = self.table[ct.OPERATING_MODE]
+        if mode == ct.MODE_CURRENT:
+            amps = self.goal_current_raw * self.model.current_unit_a
+        elif mode in (ct.MODE_POSITION, ct.MODE_EXTENDED_POSITION, ct.MODE_CURRENT_BASED_POSITION):
+            goal = self._get(ct.GOAL_POSITION, 4, signed=True) * ct.RAD_PER_PULSE
+            tau = self.motor.position_kp * (goal - self.q) - self.motor.position_kd * self.dq
+            amps = tau / self.model.torque_constant
+            if mode == ct.MODE_CURRENT_BASED_POSITION and self.goal_current_raw:
+                limit = min(limit, abs(self.goal_current_raw) * self.model.current_unit_a)
+        else:
+            amps = 0.0  # velocity / PWM modes are not emulated: the motor stays passive
+        return max(-limit, min(limit, amps))
+
+    def step(self, dt: float) -> None:
+        """Advance the shaft by `dt` seconds (semi-implicit Euler in sub-steps of at most 0.5 ms)."""
+        n = max(1, math.ceil(dt / 5e-4))
+        h = dt / n
+        m = self.motor
+        for _ in range(n):
+            self.current_a = self.commanded_current()
+            tau = self.model.torque_constant * self.current_a + self.external_torque - m.damping * self.dq
+            if abs(self.dq) > 1e-4:
+                tau -= math.copysign(m.coulomb, self.dq)
+            elif abs(tau) <= m.coulomb:
+                tau = 0.0  # static friction holds
+            self.dq += h * tau / m.inertia
+            self.q += h * self.dq
+        self.time += dt

@@ -1,0 +1,61 @@
+"""Torque off on every way a process can end.
+
+- normal return and exceptions: the runtime closes the leader (and `with leader:` does), `close()` disables torque;
+- Ctrl-C: KeyboardInterrupt unwinds through the same `close()`;
+- SIGTERM / SIGHUP: the default action kills the process without unwinding, so we install a handler that first
+  switches every live leader's torque off, then ends the process the way it would have ended (the previous
+  handler, or SystemExit so `finally` blocks still run);
+- interpreter exit without close (a forgotten leader): an atexit hook;
+- the host hangs or dies (kill -9, a stuck loop, a pulled cable): only the servos can act, through their bus
+  watchdog, which the leader enables at connect.
+"""
+
+from __future__ import annotations
+
+import atexit
+import signal
+import threading
+import weakref
+
+_live: "weakref.WeakSet" = weakref.WeakSet()
+_previous: dict[int, object] = {}
+_installed = {"atexit": False}
+HANDLED_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+
+
+def torque_off_all() -> None:
+    for leader in list(_live):
+        try:
+            leader.disable_torque()
+        except Exception:  # never let one leader stop the others going limp
+            pass
+
+
+def _on_signal(signum, frame) -> None:
+    torque_off_all()
+    previous = _previous.get(signum, signal.SIG_DFL)
+    if callable(previous):
+        previous(signum, frame)
+    elif previous == signal.SIG_IGN:
+        return
+    else:
+        raise SystemExit(128 + signum)
+
+
+def watch(leader) -> None:
+    """Make `leader` go torque-free on SIGTERM/SIGHUP and at interpreter exit, until `forget(leader)`."""
+    _live.add(leader)
+    if not _installed["atexit"]:
+        atexit.register(torque_off_all)
+        _installed["atexit"] = True
+    if threading.current_thread() is not threading.main_thread():
+        return  # signal handlers can only be set from the main thread; close()/watchdog still protect
+    for sig in HANDLED_SIGNALS:
+        current = signal.getsignal(sig)
+        if current is not _on_signal:
+            _previous[sig] = current
+            signal.signal(sig, _on_signal)
+
+
+def forget(leader) -> None:
+    _live.discard(leader)

@@ -1,0 +1,82 @@
+"""Redundancy resolution by null-space projection (paper eq. 3, after Khatib 1987).
+
+tau = N (-K_np (q - q_rest) - K_nd dq). With the default `pseudoinverse` projector N = I - J+ J and
+J+ = J^T (J J^T + lambda^2 I)^-1, so J tau = 0 away from singularities: the torque lies in the Jacobian's null
+space, orthogonal to every J^T F an end-effector wrench F could produce, i.e. its static end-effector wrench
+(J+)^T tau is zero and a hand holding the handle still feels nothing while the elbow settles to q_rest.
+The `dynamic` projector is Khatib's dynamically consistent one, N^T = I - J^T Jbar^T with
+Jbar = M^-1 J^T (J M^-1 J^T)^-1: then J M^-1 tau = 0, the torque causes no end-effector acceleration.
+
+Near a singularity J J^T loses rank; lambda grows from 0 (when the manipulability sqrt(det J J^T) is above the
+threshold, so the projector is exact there) to `damping` at the singularity, so the output stays bounded.
+Only a 6x6 solve against one vector is needed per tick, never an explicit pseudo-inverse: one LAPACK Cholesky
+solve (dposv), whose factor also gives the manipulability (sqrt det = product of the factor's diagonal).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.linalg.lapack import dposv
+
+from factr_api.errors import ConfigError
+from factr_api.interfaces import TorqueContext, TorqueTerm
+from factr_leader.per_joint import per_joint
+from factr_leader.term_configs import NullSpaceConfig
+
+
+class NullSpaceTerm(TorqueTerm):
+    type_name = "null_space"
+    Config = NullSpaceConfig
+
+    def __init__(self, config: NullSpaceConfig):
+        self.config = config
+        self.q_rest = np.asarray(config.q_rest, dtype=float)
+        dof = self.q_rest.size
+        self.k_p = per_joint(config.k_p, dof, "null_space.k_p")
+        self.k_d = per_joint(config.k_d, dof, "null_space.k_d")
+        self._neg_kp, self._neg_kd = -self.k_p, -self.k_d  # so a tick does two multiplies, not four ufuncs
+        self._lam_max2 = float(config.damping) ** 2
+        self._w0 = float(config.manipulability_threshold)
+        self._dynamic = config.projector == "dynamic"
+        self._eye6 = np.eye(6)
+
+    def bind(self, leader, follower=None) -> None:
+        if leader.dof != self.q_rest.size:
+            raise ConfigError("torque_terms", f"null_space.q_rest has {self.q_rest.size} values but the leader "
+                                              f"has {leader.dof} joints")
+        if self._dynamic and not hasattr(getattr(leader, "dynamics", None), "inverse_mass_matrix"):
+            raise ConfigError("torque_terms", "null_space projector 'dynamic' needs a leader model with a mass "
+                                              "matrix; use projector: pseudoinverse")
+
+    def damping_squared(self, w: float) -> float:
+        """lambda^2 for manipulability w: 0 above the threshold, rising to damping^2 at a singularity (w = 0)."""
+        if w >= self._w0:
+            return 0.0
+        r = 1.0 - max(w, 0.0) / self._w0
+        return self._lam_max2 * r * r
+
+    def _solve(self, a: np.ndarray, b: np.ndarray, w_matrix: np.ndarray) -> np.ndarray:
+        """(a + lambda^2 I)^-1 b, lambda from the manipulability of `w_matrix` (= J J^T)."""
+        if w_matrix is a:
+            factor, y, info = dposv(a, b)
+            w = math.prod(factor.diagonal().tolist()) if info == 0 else 0.0
+        else:
+            factor, _, info = dposv(w_matrix, b)
+            w = math.prod(factor.diagonal().tolist()) if info == 0 else 0.0
+            y = None
+        lam2 = self.damping_squared(w)
+        if lam2 > 0.0 or y is None or info != 0:
+            y = np.linalg.solve(a + lam2 * self._eye6, b)
+        return y
+
+    def compute(self, ctx: TorqueContext) -> np.ndarray:
+        tau0 = self._neg_kp * (ctx.q - self.q_rest)
+        tau0 += self._neg_kd * ctx.dq
+        jac = ctx.jacobian
+        jjt = jac @ jac.T
+        if not self._dynamic:
+            return tau0 - jac.T @ self._solve(jjt, jac @ tau0, jjt)
+        jm = jac @ ctx.dynamics.inverse_mass_matrix(ctx.q)  # J M^-1
+        return tau0 - jac.T @ self._solve(jm @ jac.T, jm @ tau0, jjt)

@@ -1,0 +1,1 @@
+"""The policy network: transformer, force encoder, the ACT model."""

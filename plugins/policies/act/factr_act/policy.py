@@ -1,0 +1,114 @@
+"""`ActPolicy`: the `act` policy plugin. Training entry (`train`), checkpoint loading (`load`) and per-step
+inference (`reset` / `act`) with ACT temporal ensembling or open-loop chunks, recording the decoder
+cross-attention split (α_V, α_F) at every step for the paper's attention plots."""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any, Mapping, Optional
+
+import numpy as np
+import torch
+
+from factr_act.checkpoint import load_model_state, read_checkpoint
+from factr_act.config import ActPolicyConfig, ExecutionConfig
+from factr_act.model.act_model import build_model
+from factr_act.preprocess import FeatureSpec, Normalizer, observation_to_raw, prepare_inputs
+from factr_api.interfaces import Policy
+
+
+def ensemble(predictions: list[np.ndarray], k: float) -> np.ndarray:
+    """ACT temporal ensembling: `predictions` for the current step, oldest first; weight exp(-k*i), i = 0 oldest."""
+    weights = np.exp(-k * np.arange(len(predictions)))
+    weights /= weights.sum()
+    return np.tensordot(weights, np.stack(predictions), axes=1)
+
+
+class ActPolicy(Policy):
+    type_name = "act"
+    Config = ActPolicyConfig
+
+    def __init__(self, config: ActPolicyConfig, spec: FeatureSpec, normalizer: Normalizer, model,
+                 device: str = "cpu", fps: Optional[float] = None):
+        self.config, self.spec, self.normalizer = config, spec, normalizer
+        self.model = model.to(device).eval()
+        self.device = torch.device(device)
+        self.fps = fps
+        self.execution: ExecutionConfig = config.execution
+        self.last_attention: Optional[dict] = None
+        self.attention_history: list[dict] = []
+        self.reset()
+
+    # -- the Policy contract --------------------------------------------------------------------------------
+    @classmethod
+    def load(cls, checkpoint_path: str, device: str = "cpu") -> "ActPolicy":
+        ckpt = read_checkpoint(checkpoint_path)
+        config = ActPolicyConfig.model_validate(ckpt["policy_config"])
+        spec = FeatureSpec.from_dict(ckpt["spec"])
+        model = build_model(config, spec)
+        load_model_state(model, ckpt["model"], f"checkpoint {checkpoint_path}")
+        return cls(config, spec, Normalizer.from_state_dict(ckpt["stats"]), model, device,
+                   fps=(ckpt.get("data") or {}).get("fps"))
+
+    @classmethod
+    def train(cls, job: Any, registry: Any, progress: Optional[Any] = None) -> str:
+        from factr_act.trainer import train_job
+
+        return train_job(job, registry, progress)
+
+    @property
+    def needs_effort(self) -> bool:
+        return self.config.use_force
+
+    def configure_execution(self, mode: Optional[str] = None, ensemble_k: Optional[float] = None,
+                            open_loop_steps: Optional[int] = None) -> None:
+        """Change how chunks are executed (eval may compare ensembling and open loop on one checkpoint)."""
+        update = {k: v for k, v in dict(mode=mode, ensemble_k=ensemble_k, open_loop_steps=open_loop_steps).items()
+                  if v is not None}
+        self.execution = ExecutionConfig.model_validate({**self.execution.model_dump(), **update})
+        self.reset()
+
+    def reset(self) -> None:
+        """Start an episode: clears the ensembling buffer, the open-loop chunk and the attention history."""
+        self._t = 0
+        self._chunks: deque = deque(maxlen=self.config.chunk_size)  # (t_predicted, chunk (k, A))
+        self._open_chunk: Optional[np.ndarray] = None
+        self._open_start = 0
+        self.last_attention = None
+        self.attention_history = []
+
+    def act(self, observation: Mapping[str, Any]) -> np.ndarray:
+        """One control step: joint targets (rad; gripper last when the action has it), shape (action_dim,)."""
+        t = self._t
+        if self.execution.mode == "ensemble":
+            self._chunks.append((t, self.predict_chunk(observation)))
+            candidates = [c[t - t0] for t0, c in self._chunks if t - t0 < len(c)]
+            action = ensemble(candidates, self.execution.ensemble_k)
+            queried = True
+        else:
+            steps = self.execution.open_loop_steps or self.config.chunk_size
+            queried = self._open_chunk is None or t - self._open_start >= steps
+            if queried:
+                self._open_chunk, self._open_start = self.predict_chunk(observation), t
+            action = self._open_chunk[t - self._open_start]
+        self.attention_history.append({"step": t, "queried": queried, **self.last_attention})
+        self._t += 1
+        return np.asarray(action, dtype=np.float64)
+
+    # -- inference --------------------------------------------------------------------------------------------
+    @torch.inference_mode()
+    def predict_chunk(self, observation: Mapping[str, Any]) -> np.ndarray:
+        """The whole predicted chunk (k, action_dim) in robot units; updates `last_attention`."""
+        raw = observation_to_raw(observation, self.spec)
+        inputs = prepare_inputs(raw, self.spec, self.normalizer, augment=None, device=self.device)
+        out = self.model(inputs)
+        self.last_attention = self._attention_summary(out)
+        return self.normalizer.unnormalize("action", out.actions[0]).cpu().numpy().astype(np.float64)
+
+    @staticmethod
+    def _attention_summary(out) -> dict:
+        """{'vision': α_V, 'force': α_F, ... of decoder layer 1 (the paper's figure), 'layers': every layer}."""
+        layers = []
+        for i in range(len(out.cross_attention)):
+            layers.append({k: float(v[0]) for k, v in out.attention_split(i).items()})
+        return {**layers[0], "layers": layers}
