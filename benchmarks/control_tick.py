@@ -8,7 +8,9 @@ feedback): `pinocchio.rnea(q, dq, 0)` for gravity, a joint Jacobian (`computeJoi
 `numpy.linalg.pinv`, then the sum and the saturation.
 
 Both run in the same process on the same pre-drawn states, in alternating blocks so machine load hits both alike.
-Prints one JSON object: median/p99 in µs for each, and `ratio_to_reference` (ours / reference, median).
+Prints one JSON object: median/p99 in µs for each, and `ratio_to_reference` (ours / reference, median), for a
+hot loop and (`cold_cache`) with a large buffer read before every tick, as a real session's simulation and
+operator work between ticks leaves the caches cold.
 
     .venv/bin/python benchmarks/control_tick.py [--ticks 20000]
 """
@@ -98,12 +100,16 @@ def build_reference(dyn: PinocchioDynamics):
     return tick
 
 
-def measure(tick, states, n: int, start: int) -> list[int]:
+def measure(tick, states, n: int, start: int, evict=None) -> list[int]:
+    """Per-tick ns. With `evict` (a large array), it is read before every tick, as a haptic loop's other work
+    (simulation, cameras, the operator) does between ticks, so the tick starts with cold caches."""
     out = []
     m = len(states)
     clock = time.perf_counter_ns
     for i in range(start, start + n):
         ls, fs = states[i % m]
+        if evict is not None:
+            evict.sum()
         t0 = clock()
         tick(ls, fs, i * 0.002)
         out.append(clock() - t0)
@@ -114,6 +120,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ticks", type=int, default=20000, help="ticks per implementation")
     ap.add_argument("--block", type=int, default=500, help="ticks per alternating block")
+    ap.add_argument("--cold-ticks", type=int, default=2000, help="ticks per implementation with cold caches")
+    ap.add_argument("--evict-mb", type=float, default=16.0, help="MB read between cold ticks")
     args = ap.parse_args()
 
     dyn = PinocchioDynamics()
@@ -136,6 +144,16 @@ def main() -> None:
         t_ours += measure(ours, states, n, done)
         t_ref += measure(ref, states, n, done)
         done += n
+    evict = np.ones(int(args.evict_mb * 1e6 / 8))
+    c_ours: list[int] = []
+    c_ref: list[int] = []
+    done = 0
+    while done < args.cold_ticks:
+        n = min(args.block, args.cold_ticks - done)
+        c_ours += measure(ours, states, n, done, evict)
+        c_ref += measure(ref, states, n, done, evict)
+        done += n
+    ca, cb = np.array(c_ours) / 1000.0, np.array(c_ref) / 1000.0
     a, b = np.array(t_ours) / 1000.0, np.array(t_ref) / 1000.0
     result = {
         "benchmark": "control_tick",
@@ -151,6 +169,13 @@ def main() -> None:
         "ratio_to_reference": round(float(np.median(a) / np.median(b)), 3),
         "ratio_to_reference_p99": round(float(np.percentile(a, 99) / np.percentile(b, 99)), 3),
         "max_rate_hz_ours_p99": round(1e6 / float(np.percentile(a, 99))),
+        "cold_cache": {
+            "ticks": args.cold_ticks, "evict_mb": args.evict_mb,
+            "ours_median_us": round(float(np.median(ca)), 2), "ours_p99_us": round(float(np.percentile(ca, 99)), 2),
+            "reference_median_us": round(float(np.median(cb)), 2),
+            "reference_p99_us": round(float(np.percentile(cb, 99)), 2),
+            "ratio_to_reference": round(float(np.median(ca) / np.median(cb)), 3),
+        },
         "machine": {"python": platform.python_version(), "cpu_count": os.cpu_count(),
                     "loadavg_1min": round(os.getloadavg()[0], 2), "pinocchio": pin.__version__,
                     "numpy": np.__version__},

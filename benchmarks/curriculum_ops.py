@@ -42,7 +42,9 @@ def _sync(device):
         torch.cuda.synchronize(device)
 
 
-def time_ms(fn, device, repeats: int) -> float:
+def time_ms(fn, device, repeats: int) -> dict:
+    """min and median wall time of `fn` in ms. On a shared machine the min is the better estimate of the
+    operator's own cost; the median shows the contention."""
     fn()  # warm-up: kernel matrices cached, allocator primed
     _sync(device)
     samples = []
@@ -51,7 +53,7 @@ def time_ms(fn, device, repeats: int) -> float:
         fn()
         _sync(device)
         samples.append((time.perf_counter() - t0) * 1e3)
-    return round(statistics.median(samples), 3)
+    return {"min": round(min(samples), 3), "median": round(statistics.median(samples), 3)}
 
 
 def run(preset: str, device: torch.device, repeats: int) -> dict:
@@ -94,7 +96,7 @@ def main() -> None:
         "torch": torch.__version__,
         "threads": torch.get_num_threads(),
         "repeats": args.repeats,
-        "statistic": "median ms per batch",
+        "statistic": "ms per batch, min and median over repeats",
         "results": {p: run(p, device, args.repeats) for p in presets},
     }
     print(json.dumps(result))

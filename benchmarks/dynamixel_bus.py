@@ -92,9 +92,11 @@ def main() -> None:
     ap.add_argument("--round-trips", type=int, default=2000)
     ap.add_argument("--seconds", type=float, default=3.0)
     ap.add_argument("--emulator", choices=("process", "thread"), default="process")
-    ap.add_argument("--timeout-ms", type=float, default=None,
-                    help="answer timeout; default: the leader's own (2 x USB latency timer + 2 ms; 2 ms on a pty)")
+    # 20 ms: the emulated servos are a process that a loaded machine can deschedule for several ms, which real
+    # servos never are; pass 0 to use the leader's own default (2 x USB latency timer + 2 ms, i.e. 2 ms on a pty)
+    ap.add_argument("--timeout-ms", type=float, default=20.0, help="answer timeout in ms (0: the leader's default)")
     args = ap.parse_args()
+    timeout_ms = args.timeout_ms or None
 
     from factr_dynamixel.bus import DynamixelBus
     from factr_dynamixel.calibrate import calibrate_leader
@@ -122,11 +124,11 @@ def main() -> None:
     p = _Port()
     p.port = port
     result = {"benchmark": "dynamixel_bus", "emulator": args.emulator, "servos": len(IDS),
-              "timeout_ms": args.timeout_ms}
+              "timeout_ms": timeout_ms}
     try:
         with tempfile.TemporaryDirectory() as cal_dir:
-            cfg = emulator_config(p, cal_dir, packet_timeout_ms=args.timeout_ms)
-            bus = DynamixelBus(port, packet_timeout_ms=args.timeout_ms).open()
+            cfg = emulator_config(p, cal_dir, packet_timeout_ms=timeout_ms)
+            bus = DynamixelBus(port, packet_timeout_ms=timeout_ms).open()
             result["round_trip"] = round_trips(bus, IDS, args.round_trips)
             result["round_trip"]["retries"] = bus.retry_count
             calibrate_leader(cfg, bus=bus)

@@ -66,14 +66,14 @@ def time_steps(trainer, warmup: int, steps: int) -> dict:
     timed = [TimedOperator(op, sync) if op is not None else None for op in (pixel, latent)]
     trainer.module.set_curriculum(*timed)
     loader = iter(trainer.make_loader(0, warmup + steps))
-    parts = {k: [] for k in ("data", "operator", "forward", "backward", "optimizer", "total")}
+    parts = {k: [] for k in ("data", "operator", "forward", "backward", "optimizer", "total", "cpu_total")}
     trainer.module.train()
     for step in range(warmup + steps):
         for t in timed:
             if t is not None:
                 t.seconds = 0.0
         sync()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         batch = next(loader)
         inputs = prepare_inputs(batch, trainer.spec, trainer.normalizer, trainer.crop_for(step), dev)
         target = trainer.normalizer.normalize("action", batch["action"].to(dev))
@@ -93,16 +93,16 @@ def time_steps(trainer, warmup: int, steps: int) -> dict:
         trainer.optimizer.step()
         trainer.lr_schedule.step()
         sync()
-        t4 = time.perf_counter()
+        t4, c4 = time.perf_counter(), time.process_time()
         if step < warmup:
             continue
         op = sum(t.seconds for t in timed if t is not None)
         for key, value in (("data", t1 - t0), ("operator", op), ("forward", t2 - t1 - op), ("backward", t3 - t2),
-                           ("optimizer", t4 - t3), ("total", t4 - t0)):
+                           ("optimizer", t4 - t3), ("total", t4 - t0), ("cpu_total", c4 - c0)):
             parts[key].append(value)
     ms = {k: round(1000 * float(np.mean(v)), 2) for k, v in parts.items()}
     total = ms["total"]
-    return {"ms": ms, "fraction": {k: round(v / total, 4) for k, v in ms.items() if k != "total"},
+    return {"ms": ms, "fraction": {k: round(v / total, 4) for k, v in ms.items() if k not in ("total", "cpu_total")},
             "sigma": trainer.sigma(0), "steps_timed": steps}
 
 
@@ -117,13 +117,16 @@ def time_inference(trainer, dataset, calls: int) -> dict:
     for o in obs[:5]:
         policy.act(o)
     policy.reset()
-    lat = []
+    lat, cpu = [], []
     for i in range(calls):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         policy.act(obs[i % len(obs)])
         lat.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
     lat_ms = 1000 * np.array(lat)
+    # cpu_ms: CPU time of this process per call; on a shared machine wall time also counts waiting for a core
     return {"mode": policy.execution.mode, "mean_ms": round(float(lat_ms.mean()), 2),
+            "cpu_ms": round(1000 * float(np.mean(cpu)), 2),
             "p50_ms": round(float(np.median(lat_ms)), 2), "p95_ms": round(float(np.percentile(lat_ms, 95)), 2),
             "hz": round(1000.0 / float(lat_ms.mean()), 1), "calls": calls}
 

@@ -8,8 +8,10 @@ experiment meets the same placements. `evaluate(...)` is the Python entry point 
 
 from __future__ import annotations
 
+import logging
 import time
 import zlib
+from collections import Counter
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Optional
@@ -35,10 +37,13 @@ class ScriptedExpertPolicy(Policy):
     the deterministic policy the eval tests check counts with."""
 
     type_name = "scripted_expert"
+    needs_observation = False  # it reads the privileged world state; no camera rendering needed
 
-    def __init__(self, task):
+    def __init__(self, task, fps: Optional[float] = None):
+        """`fps`: how often it is queried; default every control tick, as the operator drives the leader."""
         self._expert = task.expert()
         self._world = None
+        self.fps = fps
 
     @classmethod
     def load(cls, checkpoint_path: str, device: str = "cpu"):
@@ -110,21 +115,41 @@ def object_variants(task, job) -> list[tuple[str, list]]:
     return sets
 
 
-def trained_task(policy) -> Optional[str]:
-    """The task type the checkpoint was trained on, when the policy records it (`trained_task` or
-    `metadata['task']`)."""
+def trained_task(policy, checkpoint: Optional[Path] = None) -> Optional[str]:
+    """The task type the checkpoint was trained on: from the policy (`trained_task`, or `metadata['task']`),
+    else from the training dataset the checkpoint names (``data.root`` -> ``meta/info.json`` ``factr.task``, which the
+    record stage writes). None when nothing says."""
     task = getattr(policy, "trained_task", None)
     if task is None:
         meta = getattr(policy, "metadata", None)
         if isinstance(meta, dict):
             task = meta.get("task")
+    if task is None and checkpoint is not None:
+        task = _dataset_task(checkpoint)
     if isinstance(task, dict):
         task = task.get("type")
     return task
 
 
+def _dataset_task(checkpoint: Path) -> Optional[str]:
+    import json
+
+    try:
+        import torch
+
+        blob = torch.load(checkpoint, map_location="cpu", mmap=True, weights_only=False)
+        root = (blob.get("data") or {}).get("root") if isinstance(blob, dict) else None
+        if root is None:
+            return None
+        info = json.loads((Path(root) / "meta" / "info.json").read_text())
+        extra = info.get("factr") or {}  # the writer keeps factr's own fields under "factr"
+        return extra.get("task") or info.get("task")
+    except Exception:  # another checkpoint format, or the dataset moved: the shape check below still applies
+        return None
+
+
 def check_task(policy, job, checkpoint: Path) -> None:
-    task = trained_task(policy)
+    task = trained_task(policy, checkpoint)
     if task is not None and task != job.task.type:
         raise ConfigError("task.type", f"checkpoint '{checkpoint}' was trained for task '{task}', but this job "
                                        f"evaluates task '{job.task.type}'; evaluate it on '{task}' or give a "
@@ -184,9 +209,10 @@ def evaluate(job, registry, policy, *, label: str, out_dir: Path, checkpoint: Op
     try:
         world_of(rig)
         sets = object_variants(rig.task, job)
-        policy_hz = (cfg.policy_hz or getattr(policy, "fps", None)
-                     or (job.record.fps if job.record is not None else None) or 30.0)
         rate_hz = job.teleop.rate_hz
+        policy_hz = (cfg.policy_hz or getattr(policy, "fps", None)
+                     or (rate_hz if isinstance(policy, ScriptedExpertPolicy) else None)
+                     or (job.record.fps if job.record is not None else None) or 30.0)
         limit = cfg.episode_time_s or rig.task.max_duration_s
         collision = collision_filter(job, rig)
         results = EvalResults(task=job.task.type, label=label, checkpoint=str(checkpoint) if checkpoint else "",
@@ -194,37 +220,60 @@ def evaluate(job, registry, policy, *, label: str, out_dir: Path, checkpoint: Op
                               policy=_policy_summary(policy), versions=_versions(),
                               created=datetime.now(timezone.utc).isoformat(timespec="seconds"))
         start = time.perf_counter()
-        for set_name, variants in sets:
-            for variant in variants:
-                obj = ObjectResult(name=variant.name, set=set_name)
-                for e in range(cfg.episodes):
-                    seed = episode_seed(job.seed, variant.name, e)
-                    traced = e in cfg.plot_episodes
-                    out = run_episode(rig, rig.task, policy, variant, seed, rate_hz=rate_hz, policy_hz=policy_hz,
-                                      safety_cfg=job.teleop.safety, episode_time_s=limit, recovery=cfg.recovery,
-                                      recovery_time_s=cfg.recovery_time_s, record_trace=traced,
-                                      collision_filter=collision)
-                    trace_rel = None
-                    if out.trace is not None:
-                        trace_rel = f"traces/{variant.name}_ep{e}.npz"
-                        (out_dir / "traces").mkdir(parents=True, exist_ok=True)
-                        np.savez_compressed(out_dir / trace_rel, **out.trace)
-                    obj.episodes.append(EpisodeResult(
-                        index=e, seed=seed, success=out.success, duration_s=round(out.duration_s, 4),
-                        time_to_success_s=None if out.time_to_success_s is None else round(out.time_to_success_s, 4),
-                        recovery_success=out.recovery_success, trace=trace_rel, note=out.note))
-                    if console is not None:
-                        rec = "" if out.recovery_success is None else f", recovery {'ok' if out.recovery_success else 'failed'}"
-                        console.print(f"  {label}: {variant.name} ({set_name}) episode {e}: "
-                                      f"{'success' if out.success else 'failure'} after {out.duration_s:.1f} s{rec}"
-                                      + (f" [{out.note}]" if out.note else ""), highlight=False)
-                results.objects.append(obj)
+        # every guard action is kept per episode in results.json; one warning line per clamp would drown the
+        # console at policy rates (a held target steps at each query)
+        safety_log = logging.getLogger("factr.safety")
+        level = safety_log.level
+        safety_log.setLevel(logging.ERROR)
+        try:
+            _loop(job, rig, policy, sets, results, out_dir, rate_hz, policy_hz, limit, collision, label, console)
+        finally:
+            safety_log.setLevel(level)
         results.wall_time_s = round(time.perf_counter() - start, 1)
     finally:
         if own_rig:
             rig.close()
     path = results.save(out_dir / "results.json")
     return results, path
+
+
+def _loop(job, rig, policy, sets, results, out_dir, rate_hz, policy_hz, limit, collision, label, console):
+    cfg = job.eval
+    for set_name, variants in sets:
+        for variant in variants:
+            obj = ObjectResult(name=variant.name, set=set_name)
+            for e in range(cfg.episodes):
+                seed = episode_seed(job.seed, variant.name, e)
+                out = run_episode(rig, rig.task, policy, variant, seed, rate_hz=rate_hz, policy_hz=policy_hz,
+                                  safety_cfg=job.teleop.safety, episode_time_s=limit, recovery=cfg.recovery,
+                                  recovery_time_s=cfg.recovery_time_s, record_trace=e in cfg.plot_episodes,
+                                  collision_filter=collision)
+                trace_rel = None
+                if out.trace is not None:
+                    trace_rel = f"traces/{variant.name}_ep{e}.npz"
+                    (out_dir / "traces").mkdir(parents=True, exist_ok=True)
+                    np.savez_compressed(out_dir / trace_rel, **out.trace)
+                ep = EpisodeResult(
+                    index=e, seed=seed, success=out.success, duration_s=round(out.duration_s, 4),
+                    time_to_success_s=None if out.time_to_success_s is None else round(out.time_to_success_s, 4),
+                    recovery_success=out.recovery_success, trace=trace_rel, note=out.note,
+                    safety_events=dict(Counter(tr["guard"] for tr in out.trips)))
+                obj.episodes.append(ep)
+                if console is not None:
+                    console.print(_episode_line(label, variant.name, set_name, ep), highlight=False)
+            results.objects.append(obj)
+
+
+def _episode_line(label: str, name: str, set_name: str, ep: EpisodeResult) -> str:
+    line = (f"  {label}: {name} ({set_name}) episode {ep.index}: {'success' if ep.success else 'failure'} "
+            f"after {ep.duration_s:.1f} s")
+    if ep.recovery_success is not None:
+        line += f", recovery {'ok' if ep.recovery_success else 'failed'}"
+    if ep.note:
+        line += f" [{ep.note}]"
+    if ep.safety_events:
+        line += "; safety: " + ", ".join(f"{g} x{n}" for g, n in ep.safety_events.items())
+    return line
 
 
 def collision_filter(job, rig):
@@ -238,6 +287,11 @@ def collision_filter(job, rig):
 
 def _policy_summary(policy) -> dict:
     summary = {"class": type(policy).__name__}
+    config = getattr(policy, "config", None)
+    for key in ("type", "use_force", "force_conditioning", "chunk_size", "noise_aug"):
+        value = getattr(config, key, None)
+        if value is not None:
+            summary[key] = value if isinstance(value, (str, int, float, bool)) else str(value)
     describe = getattr(policy, "describe", None)
     if callable(describe):
         try:

@@ -31,7 +31,7 @@ from factr_api.runtime.setup import fault_estop, make_session, object_variants, 
 def open_writer(job, rig) -> DatasetWriter:
     rec = job.record
     robot = "+".join(type(a.follower).type_name or type(a.follower).__name__ for a in rig.arms)
-    return DatasetWriter(rec.root, frame_features(rig), rec.fps, robot_type=robot,
+    return DatasetWriter(rec.root, frame_features(rig), rec.fps, robot_type=robot, min_free_mb=rec.min_free_mb,
                          extra_info={"arms": [a.name for a in rig.arms], "haptic_rate_hz": job.teleop.rate_hz,
                                      "task": job.task.type if job.task is not None else None})
 
@@ -111,7 +111,7 @@ def _record_sim(job, session, recorder, console) -> dict:
         t0 = session.now()
         recorder.begin(t0, rec.task_description or _task_text(job, variant))
         reason = session.run(duration, until=(lambda: task.success(world)) if task is not None else None)
-        if reason == "estop":
+        if reason in ("estop", "interrupted"):
             recorder.end(keep=False)
             break
         success = bool(task.success(world)) if task is not None else None
@@ -145,7 +145,7 @@ def _record_wall(job, session, recorder, controls, console) -> dict:
         reason = session.run(episode_time, until=lambda: controls.next or controls.rerecord or controls.stop)
         again = controls.take("rerecord")
         controls.take("next")
-        keep = reason != "estop" and not again
+        keep = reason not in ("estop", "interrupted") and not again
         pending = recorder.end(keep=keep, duration_s=session.now() - t0)
         if recorder.error is not None:
             raise recorder.error
@@ -153,7 +153,7 @@ def _record_wall(job, session, recorder, controls, console) -> dict:
             kept += 1
         else:
             dropped += 1
-        if reason == "estop" or controls.stop:
+        if reason in ("estop", "interrupted") or controls.stop:
             pending.wait(10.0)
             break
         if rec.reset_time_s > 0:

@@ -83,7 +83,6 @@ class ThreadedRecorder:
     def _loop(self) -> None:
         period = 1.0 / self.fps
         next_t = time.perf_counter()
-        t0 = None
         while not self._stop.is_set():
             done = None
             try:
@@ -91,7 +90,7 @@ class ThreadedRecorder:
                     kind, arg, done = self._commands.get_nowait()
                     if kind == "begin":
                         self.writer.begin_episode(arg)
-                        self._capturing, t0 = True, None
+                        self._capturing = True
                     else:
                         self._capturing = False
                         result = self.writer.end_episode(**arg) if kind == "end" else self.writer.discard_episode()
@@ -106,10 +105,11 @@ class ThreadedRecorder:
             latest = self._latest
             if self._capturing and latest is not None:
                 start = time.perf_counter()
-                t, ticks = latest
-                t0 = t if t0 is None else t0
+                _, ticks = latest
                 try:
-                    self.writer.add_frame(frame_values(self.rig, ticks, _images(self.rig)), timestamp=t - t0)
+                    # timestamp = frame_index / fps, LeRobot's convention (its loader checks the grid); the
+                    # thread wakes on that grid, so capture times sit on it up to the scheduling jitter.
+                    self.writer.add_frame(frame_values(self.rig, ticks, _images(self.rig)))
                     self.frames_written += 1
                 except BaseException as exc:
                     self.error, self._capturing = exc, False

@@ -104,6 +104,7 @@ def run_episode(rig, task, policy, variant, seed: int, *, rate_hz: float, policy
     task.reset(world, rng, variant)
     dt = 1.0 / rate_hz
     policy_every = max(1, int(round(rate_hz / policy_hz)))
+    needs_obs = getattr(policy, "needs_observation", True)  # a privileged expert reads the world instead
     log = TripLog()
     sups = _supervisors(rig, safety_cfg, dt, log)
     t0 = rig.arms[0].follower.read().t
@@ -132,13 +133,20 @@ def run_episode(rig, task, policy, variant, seed: int, *, rate_hz: float, policy
             states = [a.follower.read() for a in rig.arms]
             now = states[0].t
             if tick % policy_every == 0:
-                obs = observation(rig, states)
+                if needs_obs:
+                    obs = observation(rig, states)
+                else:
+                    obs = {"observation.state": np.concatenate([s.q for s in states])}
                 obs["t"] = t
                 qs, gs = split_action(policy.act(obs), dofs)
                 targets, grips = qs, gs
                 if record_trace:
                     trace["t"].append(t)
-                    trace["tau_ext"].append(obs["observation.effort"].copy())
+                    effort = obs.get("observation.effort")
+                    if effort is None:
+                        effort = np.concatenate([s.tau_ext if s.tau_ext is not None else np.zeros(len(s.q))
+                                                 for s in states])
+                    trace["tau_ext"].append(np.array(effort, dtype=float))
                     trace["q"].append(obs["observation.state"].copy())
                     trace["target"].append(np.concatenate(qs))
                     att = _attention(policy)

@@ -50,7 +50,12 @@ class _ArmRuntime:
     feedback_mask: list[bool]
     supervisor: ArmSupervisor
     tick: ArmTick = field(default_factory=ArmTick)
+    # Freshness is judged on the session clock from when a device's own timestamp last moved, so devices that
+    # stamp readings with their own clocks (a sim world, a robot controller) are judged the same way.
     last_follower_t: float = float("-inf")
+    follower_fresh_at: float = float("-inf")
+    last_leader_t: float = float("-inf")
+    leader_fresh_at: float = float("-inf")
 
 
 def _max_change(a, b) -> float:
@@ -91,7 +96,9 @@ class TeleopSession:
         self.operator = operator
         self.observers: list[Callable[["TeleopSession"], None]] = []
         self.telemetry = LoopTelemetry(config.rate_hz, STAGES)
-        self.worlds = sim_worlds(rig) if self.clock.simulated else []
+        # Simulated devices advance every tick on either clock (on the wall clock they run in real time, e.g. a
+        # MuJoCo follower teleoperated from a hardware leader).
+        self.worlds = sim_worlds(rig)
         self._arms: list[_ArmRuntime] = []
         for arm in rig.arms:
             if arm.leader is None:
@@ -135,7 +142,8 @@ class TeleopSession:
         for ar in self._arms:
             state = ar.arm.follower.read()
             ar.tick = ArmTick(follower=state)
-            ar.last_follower_t = state.t
+            ar.last_follower_t, ar.follower_fresh_at = state.t, t
+            ar.last_leader_t, ar.leader_fresh_at = float("-inf"), float("-inf")
             ar.supervisor.start(t, state.q)
             ar.law.bind(ar.arm.leader, ar.arm.follower)
             ar.law.reset()
@@ -161,6 +169,10 @@ class TeleopSession:
                 if until is not None and until():
                     return "done"
                 self.tick()
+        except KeyboardInterrupt:  # Ctrl-C is a way to stop, not a crash: safe, and the session record is kept
+            self.shutdown()
+            self.stop_requested = True
+            return "interrupted"
         except BaseException:
             self.shutdown()
             raise
@@ -188,13 +200,15 @@ class TeleopSession:
         for ar in self._arms:
             try:
                 ar.tick.leader = ar.arm.leader.read()
+                if ar.tick.leader.t != ar.last_leader_t:
+                    ar.last_leader_t, ar.leader_fresh_at = ar.tick.leader.t, t
             except Exception as exc:  # a leader that stops answering: keep the old state, it goes stale
                 self._device_error(t, ar, "leader_read_error", exc)
             tel.stage("leader_read")
             state = ar.tick.leader
             ar.tick.requested = None if state is None else np.asarray(state.q, dtype=float)
             ar.tick.requested_gripper = None if state is None else state.gripper
-            targets.append(ar.supervisor.follower_target(t, state))
+            targets.append(ar.supervisor.follower_target(t, state, leader_age=t - ar.leader_fresh_at))
             tel.stage("safety_in")
         if self.collision_filter is not None and all(x is not None for x in targets):
             requested = targets
@@ -215,7 +229,7 @@ class TeleopSession:
         tel.stage("torque_terms")
         sends = []
         for ar, law in zip(self._arms, laws):
-            age = t - ar.last_follower_t
+            age = t - ar.follower_fresh_at
             if age > self.config.safety.follower_lost_s and ar.supervisor.mode != "estopped":
                 self.estop.trigger(f"follower '{ar.arm.name}' silent for {age:.2f} s")
             base, feedback, grip = law
@@ -257,8 +271,8 @@ class TeleopSession:
             state = ar.arm.follower.read()
             ar.tick.follower = state
             # A reading counts as fresh when its timestamp moved: a frozen stream ages even if read() answers.
-            if state.t > ar.last_follower_t or not np.isfinite(ar.last_follower_t):
-                ar.last_follower_t = state.t
+            if state.t != ar.last_follower_t:
+                ar.last_follower_t, ar.follower_fresh_at = state.t, t
             if ar.arm.torque_sources:
                 ar.tick.torque = ar.arm.torque_sources[0].read()
         except Exception as exc:
@@ -269,7 +283,7 @@ class TeleopSession:
         dof = ar.arm.follower.dof
         if ar.tick.leader is None:
             return np.zeros(dof), np.zeros(dof), 0.0
-        ctx = TorqueContext(t, self.dt, ar.tick.leader, ar.tick.follower, t - ar.last_follower_t,
+        ctx = TorqueContext(t, self.dt, ar.tick.leader, ar.tick.follower, t - ar.follower_fresh_at,
                             getattr(ar.arm.leader, "dynamics", None))
         try:
             out = ar.law.compute(ctx)

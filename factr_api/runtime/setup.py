@@ -29,6 +29,7 @@ def make_session(job, registry, rig=None) -> TeleopSession:
             collision = BimanualCollisionFilter.for_rig(rig, job.teleop.collision, 1.0 / job.teleop.rate_hz)
         estop = SoftEStop()
         estop.install_signal(job.teleop.safety.estop_signal)
+        estop.install_signal("SIGTERM")  # a polite kill ends the session the safe way too
         session = TeleopSession(rig, job.teleop, estop=estop, collision_filter=collision, operator=operator)
     except BaseException:
         rig.close()
@@ -42,9 +43,11 @@ def reset_sim_episode(session: TeleopSession, variant, seed: int) -> None:
     world = sim_world_of(rig)
     rig.task.reset(world, np.random.default_rng(seed), variant)
     for arm in rig.arms:
-        reset = getattr(arm.leader, "reset_to", None)
-        if reset is not None:  # a simulated leader can be put where its follower is: no start-up alignment
-            reset(arm.follower.read().q)
+        # A simulated leader can be put where its follower is, so no start-up alignment is needed.
+        reset = getattr(arm.leader, "reset_state", None)
+        if reset is not None:
+            state = arm.follower.read()
+            reset(state.q, state.gripper if getattr(arm.leader, "has_gripper", False) else None)
     if session.operator is not None:
         session.operator.reset()
     session.start()

@@ -38,7 +38,7 @@ class BimanualCollisionFilter:
         self._tmp = tempfile.TemporaryDirectory(prefix="factr-bimanual-")
         path = Path(self._tmp.name) / "bimanual.xml"
         path.write_text(xml)
-        with _quiet_stdout():  # placo prints every intra-arm contact of the neutral pose; we never check those
+        with _quiet_stdout():  # placo lists every intra-arm contact of the neutral pose; we never check those
             self.robot = placo.RobotWrapper(str(path), placo.Flags.mjcf, "")
         names = [g.name for g in self.robot.collision_model.geometryObjects]
         index = {n: i for i, n in enumerate(names)}
@@ -62,6 +62,7 @@ class BimanualCollisionFilter:
         avoid.self_collisions_trigger = self.TRIGGER_M
         avoid.configure("arms and table apart", "hard", 1.0)
         self.solver = solver
+        self._started = False
         self.active = False  # True on ticks where the filtered target differs from the request
 
     @classmethod
@@ -82,8 +83,12 @@ class BimanualCollisionFilter:
             for name, value in zip(names, q):
                 self.robot.set_joint(name, float(value))
         self.robot.update_kinematics()
+        self._started = True
 
     def __call__(self, targets: Sequence[np.ndarray]) -> list[np.ndarray]:
+        """Filtered targets, one (7,) array per arm. Without a `reset()` first, the filter starts at `targets`."""
+        if not self._started:
+            self.reset(targets)
         for names, q in zip(self.joints, targets):
             for name, value in zip(names, q):
                 self.task.set_joint(name, float(value))
@@ -106,19 +111,26 @@ class BimanualCollisionFilter:
 
 @contextlib.contextmanager
 def _quiet_stdout():
-    """Silence C-level stdout (file descriptor 1) for the duration."""
+    """Silence C-level stdout and stderr (file descriptors 1 and 2) for the duration."""
+    import ctypes
     import os
     import sys
 
+    libc = ctypes.CDLL(None)
     sys.stdout.flush()
-    saved = os.dup(1)
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
     try:
         with open(os.devnull, "w") as devnull:
             os.dup2(devnull.fileno(), 1)
+            os.dup2(devnull.fileno(), 2)
             yield
     finally:
-        os.dup2(saved, 1)
-        os.close(saved)
+        libc.fflush(None)  # C++ iostreams write through stdio buffers: empty them into /dev/null first
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in saved:
+            os.close(fd)
 
 
 def _bases_from_sim(rig) -> Optional[list[list[float]]]:

@@ -73,14 +73,18 @@ class ArmSupervisor:
         self.mode = "holding"
         self._last_leader_q = None
 
-    def follower_target(self, t: float, leader: Optional[LeaderState]) -> Optional[np.ndarray]:
-        """The target to command this tick, or None: the follower must hold (call `follower.hold()` once)."""
+    def follower_target(self, t: float, leader: Optional[LeaderState],
+                        leader_age: Optional[float] = None) -> Optional[np.ndarray]:
+        """The target to command this tick, or None: the follower must hold (call `follower.hold()` once).
+        `leader_age`: s since the leader stream last moved (default: ``t - leader.t``)."""
         if self.mode == "estopped":
             return None
-        fresh = leader is not None and (t - leader.t) <= self.config.stale_leader_s
+        if leader is not None and leader_age is None:
+            leader_age = t - leader.t
+        fresh = leader is not None and leader_age <= self.config.stale_leader_s
         finite = leader is not None and bool(np.all(np.isfinite(leader.q)))
         stale = self.log.condition(not fresh, t, self.arm, "stale_leader",
-                                   lambda: self._stale_detail(t, leader))
+                                   lambda: self._stale_detail(leader_age, leader))
         bad = self.log.condition(fresh and not finite, t, self.arm, "nonfinite_leader",
                                  lambda: f"leader joints not finite: {None if leader is None else leader.q}")
         if stale or bad:
@@ -113,7 +117,13 @@ class ArmSupervisor:
         clamped = np.clip(desired, self.lower, self.upper)
         self.log.condition(bool(np.any(clamped != desired)), t, self.arm, "joint_limit",
                            lambda: f"leader target outside joint limits on joints {np.flatnonzero(clamped != desired).tolist()}")
-        self.target = self.target + np.clip(clamped - self.target, -step, step)
+        delta = clamped - self.target
+        limited = np.clip(delta, -step, step)
+        if self.mode == "streaming":
+            self.log.condition(bool(np.any(limited != delta)), t, self.arm, "velocity_clamp",
+                               lambda: f"leader faster than {float(np.min(step / self.dt)):.2f} rad/s on joints "
+                                       f"{np.flatnonzero(limited != delta).tolist()}; follower target rate-limited")
+        self.target = self.target + limited
         return self.target.copy()
 
     def take_hold_request(self) -> bool:
@@ -121,10 +131,10 @@ class ArmSupervisor:
         requested, self._hold_requested = self._hold_requested, False
         return requested
 
-    def _stale_detail(self, t: float, leader: Optional[LeaderState]) -> str:
+    def _stale_detail(self, age, leader: Optional[LeaderState]) -> str:
         if leader is None:
             return "no leader state received; follower holds"
-        return f"leader state is {t - leader.t:.3f} s old (> {self.config.stale_leader_s} s); follower holds"
+        return f"leader state is {age:.3f} s old (> {self.config.stale_leader_s} s); follower holds"
 
     # ---- leader side ------------------------------------------------------------------------------------
 

@@ -59,6 +59,22 @@ def test_record_writes_episodes_with_sent_and_requested_actions(tmp_path):
     assert DatasetReader(root).num_episodes == 3
 
 
+def test_replay_sends_the_recorded_actions_to_the_follower(tmp_path, capsys):
+    cfg = _config(tmp_path)
+    root = tmp_path / "ds"
+    assert main(["record", str(cfg), "--set", "record.episodes=1"]) == 0
+    capsys.readouterr()
+    assert main(["replay", str(root), str(cfg), "--episode", "0"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["frames"] == 30 and result["feature"] == "action.sent"
+    # Same arm, same targets: the replayed follower retraces the recorded follower states (up to frame
+    # interpolation), wall contact included; the targets past the wall stay unreached, as when recording.
+    assert result["max_state_error_rad"] < 0.03 and result["mean_state_error_rad"] < 0.01
+    assert result["final_tracking_error_rad"] > 0.05
+    assert main(["replay", str(root), str(cfg), "--episode", "5"]) == 2
+    assert "episode 5 is not in" in capsys.readouterr().err
+
+
 def test_unwritable_root_fails_before_the_session_starts(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("x")
@@ -98,3 +114,64 @@ def test_sigkill_during_recording_keeps_committed_episodes_and_resumes(tmp_path)
     ds = DatasetReader(root)
     assert ds.num_episodes == n + 1 and ds.episodes[-1]["episode_index"] == n
     assert not list(root.rglob(".*.partial"))
+
+
+def test_full_disk_is_refused_before_the_session_starts(tmp_path, capsys):
+    cfg = _config(tmp_path)
+    assert main(["compose", str(cfg), "--set", "record.min_free_mb=1e12"]) == 2
+    err = capsys.readouterr().err
+    assert "not enough free disk space" in err and "MB free" in err
+    assert not (tmp_path / "run" / "record_session.json").exists()
+
+
+def test_wall_clock_recording_runs_episodes_on_the_recorder_thread(tmp_path):
+    cfg = _config(tmp_path)
+    root = tmp_path / "wall_ds"
+    assert main(["record", str(cfg), "--set", "teleop.clock=wall", "--set", "record.episodes=2",
+                 "--set", "record.episode_time_s=0.5", "--set", "teleop.rate_hz=200",
+                 "--set", f"record.root={root}"]) == 0
+    ds = DatasetReader(root)
+    assert ds.num_episodes == 2
+    for ep in ds.episodes:
+        assert 5 <= ep["length"] <= 16  # ~0.5 s at 30 fps, from a thread on a loaded machine
+    session = json.loads((tmp_path / "run" / "record_session.json").read_text())
+    assert session["telemetry"]["ticks"] > 100
+
+
+def test_a_fault_mid_recording_drops_only_that_episode(tmp_path):
+    """The follower stops answering during the second episode: the watchdog e-stops, the arms are left safe, the
+    unfinished episode is dropped and the first one stays intact."""
+    import sys as _sys
+
+    from rich.console import Console
+
+    _sys.path.insert(0, str(Path(__file__).parent))
+    from doubles import SilentFollower, toy_rig
+    from factr_api.config import load_job
+    from factr_api.plugins import make_plugin_manager
+    from factr_api.runtime.record import _record_sim, open_writer
+    from factr_api.runtime.recorder import LockstepRecorder
+    from factr_api.runtime.setup import fault_estop, make_session
+    from factr_toy_arm.arm import ToyArmConfig
+
+    registry = make_plugin_manager().registry
+    job = load_job(_config(tmp_path), registry, ["teleop.safety.follower_lost_s=0.3", "teleop.safety.estop_signal=null"])
+    follower = SilentFollower(ToyArmConfig(), t_fail=1.5)
+    rig = toy_rig(follower=follower)
+    writer = open_writer(job, rig)
+    session = make_session(job, registry, rig)
+    recorder = LockstepRecorder(writer, rig, job.record.fps)
+    session.observers.append(recorder)
+    try:
+        session.connect()
+        summary = _record_sim(job, session, recorder, Console(file=open(os.devnull, "w")))
+    finally:
+        session.estop.uninstall()
+    assert summary["kept"] == 1
+    assert session.supervisors[0].mode == "estopped" and follower.hold_calls >= 1
+    assert np.all(rig.arms[0].leader.applied_torque == 0)
+    trip = fault_estop(session)
+    assert trip is not None and trip.exit_code == 4 and "silent" in str(trip)
+    ds = DatasetReader(job.record.root)
+    assert ds.num_episodes == 1 and ds.episodes[0]["length"] == 30
+    assert len(list((job.record.root / "data").rglob("*.parquet"))) == 1

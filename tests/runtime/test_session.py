@@ -39,7 +39,7 @@ def test_follower_tracks_leader_and_wall_pushes_back_on_the_leader():
     beyond = qs > 0.85
     assert beyond.any() and np.all(taus[beyond] < 0)  # the wall's torque, fed back against the operator
     assert np.all(np.abs(taus) <= rig.arms[0].leader.torque_limits[0] + 1e-12)
-    assert s.trips.guards() <= {"torque_saturated"}
+    assert s.trips.guards() <= {"torque_saturated", "velocity_clamp"}  # no fault guard tripped
 
 
 def test_sim_sessions_are_deterministic():

@@ -18,6 +18,7 @@ class RecordConfig(FactrModel):
     episode_time_s: float | None = Field(None, gt=0, description="episode length; default: the task's limit")
     reset_time_s: float = Field(0.0, ge=0, description="pause between episodes (hardware)")
     task_description: str = Field("", description="free-text task description stored in meta/tasks")
+    min_free_mb: float = Field(100.0, ge=0, description="refuse to start with less free disk space than this, MB")
 
 
 def build(slots):

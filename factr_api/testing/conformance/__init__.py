@@ -1,7 +1,9 @@
 """Conformance suites. Subclass one, implement `make()`, and pytest runs the contract checks."""
 
 from factr_api.testing.conformance.curriculum import CurriculumOperatorConformance, CurriculumSchedulerConformance
+from factr_api.testing.conformance.camera import CameraConformance
 from factr_api.testing.conformance.devices import FollowerConformance, LeaderConformance
+from factr_api.testing.conformance.operator_driven import OperatorDrivenLeaderConformance
 from factr_api.testing.conformance.learning import PolicyConformance, VisionEncoderConformance
 from factr_api.testing.conformance.registration import RegistrationConformance
 from factr_api.testing.conformance.task import TaskConformance
@@ -11,6 +13,7 @@ from factr_api.testing.conformance.torque_term import TorqueTermConformance
 __all__ = [
     "FollowerConformance",
     "LeaderConformance",
+    "OperatorDrivenLeaderConformance",
     "PolicyConformance",
     "RegistrationConformance",
     "TaskConformance",

@@ -151,5 +151,8 @@ class AdaptiveSchedulerConfig(_DecayConfig):
         stray = sorted(set(unused) & self.model_fields_set)
         if stray:
             other = "val_loss" if self.signal == "force_attention" else "force_attention"
-            raise ValueError(f"{', '.join(stray)} only apply to signal: {other} (this scheduler uses {self.signal})")
+            verb = "applies" if len(stray) == 1 else "apply"
+            raise ValueError(
+                f"{', '.join(stray)} only {verb} to signal: {other} (this scheduler uses {self.signal}); remove it"
+            )
         return self

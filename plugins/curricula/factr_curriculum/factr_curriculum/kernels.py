@@ -18,9 +18,9 @@ import torch.nn.functional as F
 from factr_curriculum.scale import blur_radius
 
 
-def padded_index(n: int, radius: int, padding: str) -> torch.Tensor:
+def padded_index(n: int, radius: int, padding: str, device="cpu") -> torch.Tensor:
     """For positions -radius .. n-1+radius, the in-range sample the padding puts there (int64, length n+2r)."""
-    pos = torch.arange(-radius, n + radius, dtype=torch.int64)
+    pos = torch.arange(-radius, n + radius, dtype=torch.int64, device=device)
     if n == 1:
         return torch.zeros_like(pos)
     if padding == "replicate":
@@ -32,32 +32,35 @@ def padded_index(n: int, radius: int, padding: str) -> torch.Tensor:
     raise ValueError(f"unknown padding '{padding}' (valid: reflect, replicate)")
 
 
-def gaussian_taps(sigma: float, truncate: float = 3.0) -> torch.Tensor:
+def gaussian_taps(sigma: float, truncate: float = 3.0, device="cpu") -> torch.Tensor:
     """The sampled Gaussian exp(-i^2 / (2 sigma^2)), |i| <= ceil(truncate sigma), normalised to sum 1 (float64).
 
     Normalising the sampled taps (rather than using the continuous 1 / (sqrt(2 pi) sigma)) keeps the mean
     brightness exactly; the two agree to < 1e-6 for sigma >= 1."""
     radius = blur_radius(sigma, truncate)
-    i = torch.arange(-radius, radius + 1, dtype=torch.float64)
+    i = torch.arange(-radius, radius + 1, dtype=torch.float64, device=device)
     taps = torch.exp(-(i * i) / (2.0 * sigma * sigma))
     return taps / taps.sum()
 
 
-@lru_cache(maxsize=32)
-def _blur_matrix_cpu64(n: int, sigma: float, truncate: float, padding: str) -> torch.Tensor:
-    taps = gaussian_taps(sigma, truncate)
-    radius = (taps.numel() - 1) // 2
-    index = padded_index(n, radius, padding)
-    # row i reads padded positions i .. i + 2r, i.e. samples index[i : i + 2r + 1]
-    cols = index.unfold(0, 2 * radius + 1, 1)  # (n, 2r + 1)
-    matrix = torch.zeros(n, n, dtype=torch.float64)
-    matrix.scatter_add_(1, cols, taps.expand(n, -1).contiguous())
-    return matrix
-
-
 @lru_cache(maxsize=64)
 def _blur_matrix(n: int, sigma: float, truncate: float, padding: str, dtype: torch.dtype, device: torch.device):
-    return _blur_matrix_cpu64(n, sigma, truncate, padding).to(device=device, dtype=dtype)
+    # A normal tensor even when first built under inference_mode: the cached matrix is later saved for backward.
+    with torch.inference_mode(False), torch.no_grad():
+        return _build_blur_matrix(n, sigma, truncate, padding, dtype, device)
+
+
+def _build_blur_matrix(n, sigma, truncate, padding, dtype, device) -> torch.Tensor:
+    # Built on the target device: a continuously decaying sigma misses the cache every step, and a host-to-GPU
+    # copy per step could stall the training stream.
+    taps = gaussian_taps(sigma, truncate, device=device)
+    radius = (taps.numel() - 1) // 2
+    index = padded_index(n, radius, padding, device=device)
+    # row i reads padded positions i .. i + 2r, i.e. samples index[i : i + 2r + 1]
+    cols = index.unfold(0, 2 * radius + 1, 1)  # (n, 2r + 1)
+    matrix = torch.zeros(n, n, dtype=torch.float64, device=device)
+    matrix.scatter_add_(1, cols, taps.expand(n, -1).contiguous())
+    return matrix.to(dtype)
 
 
 def blur_matrix(n: int, sigma: float, *, truncate: float = 3.0, padding: str = "reflect",

@@ -178,7 +178,7 @@ def test_loading_a_state_of_another_signal_is_refused():
 
 
 def test_fields_of_the_other_signal_are_rejected():
-    with pytest.raises(pydantic.ValidationError, match="patience only apply to signal: val_loss"):
+    with pytest.raises(pydantic.ValidationError, match="patience only applies to signal: val_loss"):
         AdaptiveSchedulerConfig(signal="force_attention", patience=4)
-    with pytest.raises(pydantic.ValidationError, match="target_attention only apply"):
+    with pytest.raises(pydantic.ValidationError, match="target_attention only applies"):
         AdaptiveSchedulerConfig(signal="val_loss", target_attention=0.5)

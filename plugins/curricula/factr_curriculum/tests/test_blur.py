@@ -159,3 +159,12 @@ def test_rejects_non_tensors_and_vectors():
         blur("pixel")(np.zeros((1, 3, 8, 8)), 1.0, training=True)
     with pytest.raises(ValueError, match="expects"):
         blur("latent")(torch.zeros(8), 1.0, training=True)
+
+
+def test_a_matrix_first_built_under_inference_mode_still_trains():
+    op = blur("latent", axis="tokens")
+    with torch.inference_mode():
+        op(torch.rand(2, 11, 4), 1.37, training=True)  # caches the 11 x 11 matrix for sigma 1.37
+    x = torch.rand(2, 11, 4, requires_grad=True)
+    op(x, 1.37, training=True).sum().backward()
+    assert x.grad is not None and torch.isfinite(x.grad).all()

@@ -104,3 +104,41 @@ def test_schedules_stay_between_final_and_initial_and_never_rise(sched, sigma0, 
     assert all(cfg.sigma_final <= v <= cfg.sigma0 for v in values)
     assert all(b <= a for a, b in zip(values, values[1:]))
     assert s.sigma(warmup) == cfg.sigma0 and s.sigma(total) == cfg.sigma_final
+
+
+metric_runs = st.lists(
+    st.tuples(st.integers(1, 60), st.floats(0.0, 1.0), st.floats(0.01, 5.0)), min_size=1, max_size=40
+)
+
+
+@FAST
+@given(metric_runs, st.sampled_from(["force_attention", "val_loss"]), st.booleans(), st.integers(0, 40))
+def test_adaptive_never_rises_stays_in_range_and_resumes_exactly(run, signal, guarantee_end, split):
+    """Any metric sequence: sigma only goes down, within [sigma_final, sigma0], ends at sigma_final when the end
+    is guaranteed, and a state saved at any point continues identically."""
+    import json
+
+    from factr_curriculum.adaptive import AdaptiveScheduler
+    from factr_curriculum.config import AdaptiveSchedulerConfig
+
+    extra = {"patience": 2} if signal == "val_loss" else {"target_attention": 0.4, "fast_decay_steps": 300}
+    cfg = AdaptiveSchedulerConfig(signal=signal, sigma0=3.0, sigma_final=0.5, warmup_steps=50,
+                                  guarantee_end=guarantee_end, **extra)
+    total = 1500
+    a, b = AdaptiveScheduler(cfg, total_steps=total), None
+    step, previous = 0, a.sigma(0)
+    for i, (gap, share, loss) in enumerate(run):
+        if i == split:
+            b = AdaptiveScheduler(cfg, total_steps=total)
+            b.load_state_dict(json.loads(json.dumps(a.state_dict())))
+        step += gap
+        metrics = {"force_attention": share, "val_loss": loss}
+        a.observe(step, metrics)
+        if b is not None:
+            b.observe(step, metrics)
+            assert b.sigma(step) == a.sigma(step)
+        now = a.sigma(step)
+        assert 0.5 <= now <= 3.0 and now <= previous
+        previous = now
+    if guarantee_end:
+        assert a.sigma(total) == 0.5

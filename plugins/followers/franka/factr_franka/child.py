@@ -33,8 +33,18 @@ class ChildProcess:
         os.set_blocking(read_fd, False)
         self._buffer = b""
         self._eof = False
-        self._proc.stdin.write(json.dumps(stdin_json).encode())
-        self._proc.stdin.close()
+        # The config is the first line on stdin; later lines are commands (see `send`).
+        self._proc.stdin.write((json.dumps(stdin_json) + "\n").encode())
+        self._proc.stdin.flush()
+
+    def send(self, message) -> bool:
+        """Write one command line to the child; False when it is gone."""
+        try:
+            self._proc.stdin.write((json.dumps(message) + "\n").encode())
+            self._proc.stdin.flush()
+            return True
+        except (BrokenPipeError, OSError, ValueError):
+            return False
 
     @property
     def pid(self) -> int:
@@ -78,6 +88,7 @@ class ChildProcess:
 
     def stop(self, grace_s: float = 2.0) -> None:
         """Wait `grace_s` for a requested exit, then terminate, then kill. Never raises."""
+        self.send(["stop"])
         for step in (None, self._proc.terminate, self._proc.kill):
             if step is not None and self._proc.poll() is None:
                 step()
@@ -89,4 +100,8 @@ class ChildProcess:
         if self._fd is not None:
             os.close(self._fd)
             self._fd = None
+        try:
+            self._proc.stdin.close()
+        except (BrokenPipeError, OSError):
+            pass
         self._stderr.close()

@@ -139,8 +139,9 @@ def _publish(block: SharedBlock, state, tau_cmd, q_ref, ticks: int) -> None:
 
 
 def _entry() -> None:
-    """``python -m factr_franka.control_process SHM_PATH PARENT_PID MSG_FD`` with the config JSON on stdin."""
-    config = json.loads(sys.stdin.read())
+    """``python -m factr_franka.control_process SHM_PATH PARENT_PID MSG_FD``, the config JSON as stdin's first
+    line (requests arrive through shared memory, so the rest of stdin is ignored)."""
+    config = json.loads(sys.stdin.readline())
     path, parent_pid, fd = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
     out = os.fdopen(fd, "w", buffering=1)
 

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+sys.path.insert(0, str(Path(__file__).parent))  # for conftest_helpers under --import-mode=importlib
+
 HOST = "127.0.0.1"  # loopback only: the tests never talk to any other address
 SERVER = Path(__file__).with_name("franky_sim_server.py")
 
@@ -35,14 +37,15 @@ class SimServer:
             [sys.executable, str(SERVER), *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
         )
         deadline = time.monotonic() + 60
-        line = ""
+        output = []
         while time.monotonic() < deadline:
             line = self.proc.stdout.readline()
             if line.strip() == "READY" or not line:
                 break
+            output.append(line)
         if line.strip() != "READY":
             self.stop()
-            pytest.fail(f"franky-sim server did not start: {line}")
+            pytest.fail("franky-sim server did not start: " + "".join(output)[-2000:])
 
     def stop(self) -> None:
         if self.proc.poll() is None:

@@ -101,3 +101,24 @@ def test_long_pauses_do_not_stretch_segments():
     interp.push(np.array([0.0]), 0.0)
     interp.push(np.array([1.0]), 30.0)  # operator paused for 30 s
     assert interp.period <= 0.1
+
+
+def test_control_loop_pipeline_on_a_500hz_stream_with_a_far_first_target():
+    """Interpolator + limiter as the 1 kHz loop runs them: a leader that starts 0.8 rad away, then streams."""
+    limits = PANDA.scaled(0.9, 0.5, 0.2)
+    interp = TargetInterpolator(HOME, t0=0.0)
+    s = MotionState.at_rest(HOME)
+    far = HOME + 0.8
+    qs, vs, accs = [], [], []
+    for k in range(4000):
+        t = k * DT
+        if k % 2 == 0:
+            interp.push(far if k < 2000 else far - 0.3 * (k - 2000) * DT, t)  # hold, then move at 0.3 rad/s
+        s = limit_rate(limits, interp.sample(t), s, DT, interp.velocity(t))
+        qs.append(s.q), vs.append(s.dq), accs.append(s.ddq)
+    qs, vs, accs = np.array(qs), np.array(vs), np.array(accs)
+    jerks = np.diff(np.vstack([np.zeros(7), accs]), axis=0) / DT
+    _assert_within(limits, vs, accs, jerks)
+    assert (qs[:2000] - HOME).max() <= 0.8 + 1e-3  # arrives without overshoot
+    np.testing.assert_allclose(qs[1999], far, atol=1e-6)
+    np.testing.assert_allclose(vs[-1], -0.3, atol=1e-3)  # then rides along with the moving stream

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Literal, Optional
+from typing import ClassVar, Literal, Optional
 
 from pydantic import Field, field_validator, model_validator
 
 from factr_api.config import PluginConfig
 from factr_api.config.base import FactrModel
+from factr_mujoco.layout import TABLE_X, TABLE_Y
 
 ARM_NAMES = ("panda", "iiwa14")
 
@@ -109,23 +110,82 @@ class ObjectVariantConfig(FactrModel):
 class SimTaskConfig(PluginConfig):
     """Fields every MuJoCo task shares."""
 
+    SHAPES: ClassVar[tuple[str, ...]] = ("box",)
+
     objects: dict[str, list[ObjectVariantConfig]] = Field(
         default_factory=dict,
         description="extra object sets by name (a set named train/test replaces the shipped one)",
     )
     placement_noise: float = Field(1.0, ge=0, le=2.0, description="scale of the seeded placement randomisation")
 
+    @model_validator(mode="after")
+    def _objects_fit(self):
+        for set_name, variants in self.objects.items():
+            if not variants:
+                raise ValueError(f"objects.{set_name}: an object set needs at least one object")
+            for i, v in enumerate(variants):
+                where = f"objects.{set_name}.{i}"
+                if v.shape not in self.SHAPES:
+                    raise ValueError(f"{where}.shape: task '{self.type}' plays with "
+                                     f"{', '.join(self.SHAPES)}, not '{v.shape}'")
+                problem = self.placement_problem(v)
+                if problem:
+                    raise ValueError(f"{where}.size {v.size}: {problem}")
+        return self
+
+    def placement_problem(self, variant) -> Optional[str]:
+        """Why `variant` cannot be placed on the table, or None."""
+        return None
+
+
+def _off_table(x0: float, x1: float, y0: float, y1: float) -> Optional[str]:
+    if x0 < TABLE_X[0] or x1 > TABLE_X[1] or y0 < TABLE_Y[0] or y1 > TABLE_Y[1]:
+        return (f"the object would lie off the table (x {x0:.2f}..{x1:.2f}, y {y0:.2f}..{y1:.2f} m; the table "
+                f"spans x {TABLE_X[0]}..{TABLE_X[1]}, y {TABLE_Y[0]}..{TABLE_Y[1]} m)")
+    return None
+
 
 class PivotConfig(SimTaskConfig):
     type: Literal["pivot"] = "pivot"
-    object_x: float = Field(0.47, description="nominal x (m, in front of the arm base) of the object's centre")
+    SHAPES: ClassVar[tuple[str, ...]] = ("box", "cylinder")
     object_y: float = Field(0.0, description="nominal y (m) of the object's centre")
     wall_x: float = Field(0.62, description="x (m) of the fixture face the object is pivoted against")
+
+    def placement_problem(self, v) -> Optional[str]:
+        half_len, half_width = (v.size[1], v.size[0]) if v.shape == "cylinder" else (v.size[0], v.size[1])
+        if half_len > 0.15:
+            return f"half-length {half_len} m is more than the arm can pivot (at most 0.15 m)"
+        far = self.wall_x - 0.06 - 2 * half_len
+        if far < 0.15:
+            return f"the object would reach to x = {far:.2f} m, under the arm's base (keep it beyond 0.15 m)"
+        return _off_table(far, self.wall_x + 0.04, self.object_y - half_width - 0.04, self.object_y + half_width + 0.04)
+
+    @model_validator(mode="after")
+    def _wall_on_table(self):
+        if not TABLE_X[0] + 0.3 < self.wall_x < TABLE_X[1] - 0.04:
+            raise ValueError(f"wall_x {self.wall_x} m puts the fixture off the table "
+                             f"(valid: {TABLE_X[0] + 0.3:.2f}..{TABLE_X[1] - 0.04:.2f})")
+        return self
 
 
 class BoxLiftConfig(SimTaskConfig):
     type: Literal["box_lift"] = "box_lift"
+    SHAPES: ClassVar[tuple[str, ...]] = ("box", "cylinder")
     object_x: float = Field(0.5, description="nominal x (m) of the box centre")
     object_y: float = Field(0.0, description="nominal y (m) of the box centre")
     lift_height: float = Field(0.05, gt=0, description="m the box bottom must clear the table to count")
     hold_s: float = Field(2.0, gt=0, description="s the box must stay lifted")
+
+    def placement_problem(self, v) -> Optional[str]:
+        hx, hy = (v.size[0], v.size[0]) if v.shape == "cylinder" else (v.size[0], v.size[1])
+        if hy > 0.2:
+            return f"half-width {hy} m does not fit between the two arms (at most 0.2 m)"
+        return _off_table(self.object_x - hx - 0.03, self.object_x + hx + 0.03,
+                          self.object_y - hy - 0.03, self.object_y + hy + 0.03)
+
+    @model_validator(mode="after")
+    def _box_on_table(self):
+        if not (TABLE_X[0] < self.object_x < TABLE_X[1] and TABLE_Y[0] < self.object_y < TABLE_Y[1]):
+            raise ValueError(f"object_x/object_y ({self.object_x}, {self.object_y}) is off the table "
+                             f"(x {TABLE_X[0]}..{TABLE_X[1]}, y {TABLE_Y[0]}..{TABLE_Y[1]} m)")
+        return self

@@ -101,6 +101,34 @@ class MujocoFollower(Follower, Simulated):
         h = self.handle
         h.controller.reset(h.q())
 
+    # -- wrist force/torque sensor (read by the `wrist_ft` torque source) --------------------------------------
+    def wrist_wrench(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """(t, force N, torque N·m about the flange site), world frame: what the environment exerts on the hand,
+        from the MuJoCo force/torque sensor between the flange and the hand, with the hand's own weight taken
+        out (a tared F/T sensor with static tool compensation; the hand's inertial forces remain, as on a real
+        sensor)."""
+        self.world.ensure_ready()
+        h = self.handle
+        m, d = self.world.model, self.world.data
+        rot = d.site_xmat[h.flange_site].reshape(3, 3)
+        # the sensor reads the force/torque the flange exerts on the hand (site frame)
+        f_parent = rot @ d.sensordata[h.force_sensor_adr:h.force_sensor_adr + 3]
+        t_parent = rot @ d.sensordata[h.torque_sensor_adr:h.torque_sensor_adr + 3]
+        weight = m.body_subtreemass[h.hand_body] * m.opt.gravity
+        lever = d.subtree_com[h.hand_body] - d.site_xpos[h.flange_site]
+        # quasi-static balance of the hand: f_parent + weight + f_ext = 0, same for moments about the site
+        return self.world.sim_time, -f_parent - weight, -t_parent - np.cross(lever, weight)
+
+    def wrist_jacobian(self) -> np.ndarray:
+        """(6, dof) world-frame Jacobian of the flange site (translation rows first) over this arm's joints."""
+        import mujoco
+
+        h = self.handle
+        m, d = self.world.model, self.world.data
+        jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        mujoco.mj_jacSite(m, d, jacp, jacr, h.flange_site)
+        return np.vstack([jacp[:, h.dofs], jacr[:, h.dofs]])
+
     # -- simulation ------------------------------------------------------------------------------------------
     def advance(self, dt: float) -> None:
         self.world.advance(dt)

@@ -49,7 +49,7 @@ class ArmIK:
         return self.d.site_xpos[self.arm.tcp_site].copy(), self.d.site_xmat[self.arm.tcp_site].reshape(3, 3).copy()
 
     def solve(self, q0, pos, rot=None, iters: int = 60, damping: float = 1e-3, rot_weight: float = 0.5,
-              null_gain: float = 0.05, tol: float = 1e-5) -> np.ndarray:
+              null_gain: float = 0.05, tol: float = 2e-4) -> np.ndarray:
         """Joint angles putting the TCP at `pos` (and orientation `rot`, 3x3) starting from `q0`."""
         import mujoco
 
@@ -57,7 +57,7 @@ class ArmIK:
         jacp = np.zeros((3, self.m.nv))
         jacr = np.zeros((3, self.m.nv))
         dofs = self.arm.dofs
-        for _ in range(iters):
+        for it in range(iters):
             x, r = self.fk(q)
             err = [np.asarray(pos) - x]
             if rot is not None:
@@ -68,10 +68,11 @@ class ArmIK:
             mujoco.mj_comPos(self.m, self.d)
             mujoco.mj_jacSite(self.m, self.d, jacp, jacr, self.arm.tcp_site)
             j = jacp[:, dofs] if rot is None else np.vstack([jacp[:, dofs], rot_weight * jacr[:, dofs]])
-            jjt = j @ j.T + damping * np.eye(j.shape[0])
-            dq = j.T @ np.linalg.solve(jjt, e)
+            pinv = j.T @ np.linalg.inv(j @ j.T + damping * np.eye(j.shape[0]))
+            dq = pinv @ e
             # pull toward the rest posture in the null space, so the elbow stays where a person would keep it
-            pinv = j.T @ np.linalg.inv(jjt)
-            dq += (np.eye(len(q)) - pinv @ j) @ (null_gain * (self.rest - q))
+            if it == 0:  # once per call: the damped projection leaks a little into the task
+                pull = null_gain * (self.rest - q)
+                dq += pull - pinv @ (j @ pull)
             q = np.clip(q + np.clip(dq, -0.3, 0.3), self.lower, self.upper)
         return q

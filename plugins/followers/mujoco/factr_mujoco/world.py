@@ -257,6 +257,8 @@ class MujocoWorld(Simulated):
             arm.sensor.reset(seed * 7919 + arm.index)
             arm.tau_contact = np.zeros(arm.model.dof)
         mujoco.mj_forward(m, d)
+        self._apply_controls()
+        mujoco.mj_forward(m, d)  # so accelerations and force sensors already reflect the held posture
         self._tick = 0
         self.episode_seed = seed
         self.has_been_reset = True
@@ -295,10 +297,7 @@ class MujocoWorld(Simulated):
         control = self._tick % self.control_every == 0
         mujoco.mj_step1(m, d)
         if control:
-            for arm in self._arms:
-                bias = d.qfrc_bias[arm.dofs]
-                d.ctrl[arm.actuators] = arm.controller.torque(d.qpos[arm.qpos], d.qvel[arm.dofs], bias)
-                d.ctrl[arm.finger_actuators] = arm.gripper.force(d.qpos[arm.finger_qpos])
+            self._apply_controls()
         mujoco.mj_step2(m, d)
         if control:
             # contacts and kinematics in `d` are still those the step's forces were solved for
@@ -307,6 +306,13 @@ class MujocoWorld(Simulated):
                 arm.tau_contact = tau
                 arm.sensor.update(tau)
         self._tick += 1
+
+    def _apply_controls(self) -> None:
+        d = self._data
+        for arm in self._arms:
+            bias = d.qfrc_bias[arm.dofs]
+            d.ctrl[arm.actuators] = arm.controller.torque(d.qpos[arm.qpos], d.qvel[arm.dofs], bias)
+            d.ctrl[arm.finger_actuators] = arm.gripper.force(d.qpos[arm.finger_qpos])
 
     # -- queries ---------------------------------------------------------------------------------------------
     @property

@@ -14,67 +14,26 @@ The transport is this one class; a CAN-bus servo chain would be a sibling with t
 
 from __future__ import annotations
 
-import errno
 import os
-import select
-import termios
 from dataclasses import dataclass
 from typing import Iterable, Optional, Sequence
 
 import numpy as np
 import serial
-from dynamixel_sdk import COMM_SUCCESS, GroupSyncRead, GroupSyncWrite, PacketHandler, PortHandler
+from dynamixel_sdk import COMM_SUCCESS, GroupSyncRead, GroupSyncWrite, PacketHandler
 
 from factr_api.errors import DeviceError
 from factr_dynamixel import control_table as ct
 from factr_dynamixel.latency import read_latency_timer
+from factr_dynamixel.serial_port import IO_ERRORS, LowLatencyPort, describe_open_error, ports_hint
 
 BROADCAST_ID = 0xFE
-# what a vanished serial device raises from pyserial/termios calls
-_IO_ERRORS = (OSError, serial.SerialException, termios.error)
 _REGISTER_NAMES = {v: k.lower().replace("_", " ") for k, v in vars(ct).items()
                    if k.isupper() and isinstance(v, int) and not k.startswith(("MODE_", "STATE_", "STATUS_"))}
 
 
 class BusLost(DeviceError):
     """The serial device went away (unplugged adapter) or stopped answering after every retry."""
-
-
-class _Port(PortHandler):
-    """PortHandler with an honest timeout, a sleeping read and an exclusive open."""
-
-    def __init__(self, port_name: str, latency_ms: float, margin_ms: float, fixed_timeout_ms: Optional[float]):
-        super().__init__(port_name)
-        self.latency_ms = latency_ms
-        self.margin_ms = margin_ms
-        self.fixed_timeout_ms = fixed_timeout_ms
-
-    def setupPort(self, cflag_baud):
-        if self.is_open:
-            self.closePort()
-        # exclusive=True takes an flock on the device, so a second program (or a second leader) cannot
-        # interleave packets with ours
-        self.ser = serial.Serial(port=self.port_name, baudrate=self.baudrate, bytesize=serial.EIGHTBITS,
-                                 timeout=0, exclusive=True)
-        self.is_open = True
-        self.ser.reset_input_buffer()
-        self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
-        return True
-
-    def setPacketTimeout(self, packet_length):
-        self.packet_start_time = self.getCurrentTime()
-        wire = self.tx_time_per_byte * packet_length
-        if self.fixed_timeout_ms is not None:
-            self.packet_timeout = wire + self.fixed_timeout_ms
-        else:
-            self.packet_timeout = wire + 2.0 * self.latency_ms + self.margin_ms
-
-    def readPort(self, length):
-        if self.ser.in_waiting == 0:
-            left_ms = self.packet_timeout - self.getTimeSinceStart()
-            if left_ms > 0:
-                select.select([self.ser.fileno()], [], [], left_ms / 1000.0)
-        return self.ser.read(length)
 
 
 @dataclass(frozen=True)
@@ -106,7 +65,7 @@ class DynamixelBus:
         self.packet_timeout_ms = packet_timeout_ms
         self.timeout_margin_ms = timeout_margin_ms
         self.latency_timer_ms: Optional[int] = None
-        self._port: Optional[_Port] = None
+        self._port: Optional[LowLatencyPort] = None
         self._ph = PacketHandler(2.0)
         self._sync_reads: dict = {}
         self._sync_writes: dict = {}
@@ -123,15 +82,15 @@ class DynamixelBus:
         if self.is_open:
             return self
         if not os.path.exists(self.port_name):
-            raise DeviceError(f"serial port {self.port_name} does not exist. {_ports_hint()}")
+            raise DeviceError(f"serial port {self.port_name} does not exist. {ports_hint()}")
         self.latency_timer_ms = read_latency_timer(self.port_name)
         latency = float(self.latency_timer_ms) if self.latency_timer_ms is not None else 0.0
-        port = _Port(self.port_name, latency, self.timeout_margin_ms, self.packet_timeout_ms)
+        port = LowLatencyPort(self.port_name, latency, self.timeout_margin_ms, self.packet_timeout_ms)
         port.baudrate = self.baudrate
         try:
             port.setupPort(self.baudrate)
         except serial.SerialException as exc:
-            raise DeviceError(_describe_open_error(self.port_name, exc)) from None
+            raise DeviceError(describe_open_error(self.port_name, exc)) from None
         self._port = port
         return self
 
@@ -139,11 +98,11 @@ class DynamixelBus:
         if self._port is not None and self._port.is_open:
             try:
                 self._port.closePort()
-            except _IO_ERRORS:
+            except IO_ERRORS:
                 pass
         self._port = None
 
-    def _need_open(self) -> _Port:
+    def _need_open(self) -> LowLatencyPort:
         if not self.is_open:
             raise DeviceError(f"bus {self.port_name} is not open")
         return self._port
@@ -152,13 +111,16 @@ class DynamixelBus:
     def _transact(self, what: str, fn):
         """Run `fn() -> (result, error, value)` with bounded retries; returns (error, value)."""
         port = self._need_open()
+        # one caller at a time by contract; a transaction cut short (an exception, a signal) must not leave the
+        # SDK's busy flag set, or every later call would fail with "port in use"
+        port.is_using = False
         result = COMM_SUCCESS
         for attempt in range(self.retries + 1):
             if attempt:
                 self.retry_count += 1
             try:
                 result, error, value = fn(port)
-            except _IO_ERRORS as exc:
+            except IO_ERRORS as exc:
                 port.is_using = False
                 raise BusLost(f"serial port {self.port_name} failed during {what}: {exc}. "
                               "Is the adapter still plugged in?") from None
@@ -184,12 +146,17 @@ class DynamixelBus:
         self._note_status(dxl_id, error)
         return int(model)
 
+    def read_current_a(self, dxl_id: int, model: str) -> float:
+        """Present Current of one servo in A (e.g. a gripper's grasp-force proxy)."""
+        raw = self.read(dxl_id, ct.PRESENT_CURRENT, 2, signed=True)
+        return ct.servo_model(model).current_raw_to_amps(raw)
+
     def broadcast_ping(self) -> dict[int, int]:
         """ID -> model number of every servo on the bus (waits the SDK's full broadcast window, ~0.8 s)."""
         port = self._need_open()
         try:
             found, result = self._ph.broadcastPing(port)
-        except _IO_ERRORS as exc:
+        except IO_ERRORS as exc:
             port.is_using = False
             raise BusLost(f"serial port {self.port_name} failed during a broadcast ping: {exc}") from None
         return {int(i): int(v[0]) for i, v in found.items()} if result == COMM_SUCCESS else {}
@@ -221,7 +188,7 @@ class DynamixelBus:
         data = list(ct.to_unsigned(int(value), size).to_bytes(size, "little"))
         try:
             self._ph.writeTxOnly(port, BROADCAST_ID, address, size, data)
-        except _IO_ERRORS as exc:
+        except IO_ERRORS as exc:
             raise BusLost(f"serial port {self.port_name} failed: {exc}") from None
 
     def _check_error(self, dxl_id: int, error: int, what: str) -> None:
@@ -263,7 +230,7 @@ class DynamixelBus:
         port = self._need_open()
         try:
             result = group.txPacket()
-        except _IO_ERRORS as exc:
+        except IO_ERRORS as exc:
             port.is_using = False
             raise BusLost(f"serial port {self.port_name} failed during a sync write: {exc}") from None
         if result != COMM_SUCCESS:
@@ -367,26 +334,3 @@ _ERROR_TEXT = {
 def _register(address: int) -> str:
     name = _REGISTER_NAMES.get(address)
     return f"{name} ({address})" if name else f"address {address}"
-
-
-def _ports_hint() -> str:
-    try:
-        from serial.tools import list_ports
-
-        found = [p.device for p in list_ports.comports()]
-    except Exception:  # listing is only a hint
-        found = []
-    listed = f"Serial ports present: {', '.join(found)}." if found else "No USB serial port is present."
-    return f"{listed} Run `factr find-port` to find the adapter."
-
-
-def _describe_open_error(port: str, exc: Exception) -> str:
-    code = getattr(exc, "errno", None)
-    text = str(exc)
-    if code == errno.EACCES or "Permission denied" in text:
-        return (f"no permission to open {port}. Add yourself to the dialout group "
-                "(sudo usermod -aG dialout $USER, then log in again)")
-    if "lock" in text.lower() or code in (errno.EBUSY, errno.EAGAIN, errno.EWOULDBLOCK):
-        return (f"serial port {port} is busy: another program has it open (another factr session, Dynamixel "
-                f"Wizard, a serial monitor). Close it, or find it with `fuser {port}`")
-    return f"cannot open serial port {port}: {text}"

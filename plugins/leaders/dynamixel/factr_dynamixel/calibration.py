@@ -85,7 +85,7 @@ class Calibration:
 
     # -- use ------------------------------------------------------------------------------------------------
     def check_matches(self, leader_id: str, servo_ids: Sequence[int], servo_models: Sequence[str],
-                      path: Path) -> None:
+                      path: Path, n_joints: Optional[int] = None) -> None:
         """Refuse a calibration made for another arm (a different id, servo set or models)."""
         problems = []
         if self.leader_id != leader_id:
@@ -94,7 +94,8 @@ class Calibration:
             problems.append(f"it has servo IDs {self.servo_ids}, this arm {list(servo_ids)}")
         elif list(self.servo_models) != list(servo_models):
             problems.append(f"it has servo models {self.servo_models}, this arm {list(servo_models)}")
-        n_joints = len(servo_ids) - (1 if self.gripper_open is not None else 0)
+        if n_joints is None:
+            n_joints = len(servo_ids) - (1 if self.gripper_open is not None else 0)
         if not problems and not (len(self.offsets) == len(self.signs) == len(self.pose) == n_joints):
             problems.append(f"it has {len(self.offsets)} joint offsets, this arm {n_joints} joints")
         if problems:

@@ -16,6 +16,8 @@ FACTR_SERVO_MODELS = ["XC330-T288-T", "XM430-W210-T", "XC330-T288-T", "XM430-W21
 # A pose that is easy to set by eye (every joint at a multiple of a quarter turn): arm up, elbow bent 90°,
 # wrist bent 90°. The Panda's joint 4 range is negative only, hence -π/2.
 FACTR_CALIBRATION_POSE = [0.0, 0.0, 0.0, -math.pi / 2, 0.0, math.pi / 2, 0.0]
+# where the emulated leader starts: the Panda's usual home, like the simulated leader and the MuJoCo follower
+EMULATED_START_POSE = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
 
 
 class DynamixelLeaderConfig(PluginConfig):
@@ -85,3 +87,21 @@ class DynamixelLeaderConfig(PluginConfig):
     @property
     def signs(self) -> list[int]:
         return list(self.joint_signs) if self.joint_signs is not None else [1] * self.declared_dof()
+
+
+class EmulatedDynamixelLeaderConfig(DynamixelLeaderConfig):
+    """The Dynamixel leader's real code path (SDK, bus, calibration, safety) on the device emulator, stepped in
+    lockstep with the simulation and moved by the simulated operator's hand. `port` and `calibration_dir` are
+    managed by the emulator; the remaining fields mean what they mean for `dynamixel`."""
+
+    type: Literal["dynamixel_emulated"] = "dynamixel_emulated"
+    packet_timeout_ms: Optional[float] = Field(40.0, gt=0, description="generous: the emulator shares the CPU")
+    hand_stiffness: float = Field(3.0, ge=0, description="N·m/rad of the operator's hand pulling each joint to "
+                                                         "the expert's target")
+    hand_damping: float = Field(0.15, ge=0, description="N·m·s/rad of the operator's hand")
+    gravity: bool = Field(True, description="the leader model's gravity acts on the emulated shafts "
+                                            "(needs factr-leader)")
+    start_pose: Optional[list[float]] = Field(None, description="initial joint angles, rad; default: the Panda "
+                                                                "home pose (7 joints) or calibration_pose")
+
+    per_joint_fields = ("joint_signs", "calibration_pose", "start_pose")

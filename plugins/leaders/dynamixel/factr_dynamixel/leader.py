@@ -4,6 +4,7 @@ connect() checks everything that can be wrong before any torque is enabled: the 
 every servo's ID and model, the calibration file, Hardware Error Status; then it configures current mode and the
 bus watchdog, and only then enables torque. Every exit path (close, exception, lost bus, SIGTERM, Ctrl-C,
 interpreter exit) switches the torque off; a stalled host is covered by the servos' own watchdog.
+The bus is injectable (`bus=`, see `factr_dynamixel.transport.ServoTransport`), so the transport stays separable.
 """
 
 from __future__ import annotations
@@ -94,6 +95,9 @@ class DynamixelLeader(Leader):
             try:
                 from factr_leader.model.dynamics import PinocchioDynamics
             except ImportError as exc:
+                if self.config.urdf is not None:
+                    raise FactrError(f"urdf: '{self.config.urdf}' needs the factr-leader package for its dynamics "
+                                     "model: pip install factr-leader") from None
                 log.warning("leader dynamics unavailable (%s); pip install factr-leader for gravity/null-space terms",
                             exc)
                 return None
@@ -147,10 +151,13 @@ class DynamixelLeader(Leader):
             raise FactrError(f"leader '{self.config.leader_id}' is not calibrated ({path} does not exist). Put the "
                              f"arm in the calibration pose and run `factr calibrate <config>`")
         cal = Calibration.load(path)
-        cal.check_matches(self.config.leader_id, self._ids, self.config.servo_models, path)
+        cal.check_matches(self.config.leader_id, self._ids, self.config.servo_models, path, self._dof)
         if self.has_gripper and cal.gripper_open is None:
             raise FactrError(f"calibration file {path} has no gripper trigger position but the config has "
                              "gripper: true; recalibrate with `factr calibrate`")
+        if self.config.joint_signs is not None and list(self.config.joint_signs) != list(cal.signs):
+            raise FactrError(f"joint_signs {list(self.config.joint_signs)} differ from the signs {cal.signs} stored in "
+                             f"{path}; recalibrate with `factr calibrate` (or drop joint_signs to use the stored ones)")
         self.calibration = cal
         self._signs = np.asarray(cal.signs, float)
         self._offsets = np.asarray(cal.offsets, float)
@@ -167,7 +174,8 @@ class DynamixelLeader(Leader):
             details = []
             for dxl_id in bad:
                 try:
-                    details.append(f"ID {dxl_id}: {ct.describe_hardware_error(self.bus.read(dxl_id, ct.HARDWARE_ERROR_STATUS, 1))}")
+                    bits = self.bus.read(dxl_id, ct.HARDWARE_ERROR_STATUS, 1)
+                    details.append(f"ID {dxl_id}: {ct.describe_hardware_error(bits)}")
                 except DeviceError:
                     details.append(f"ID {dxl_id}: (error status unreadable)")
             raise DeviceError("servo hardware error, torque switched off: " + "; ".join(details))
@@ -181,7 +189,7 @@ class DynamixelLeader(Leader):
         pos = raw.position * ct.RAD_PER_PULSE
         q = self._signs * (pos[: self._dof] - self._offsets) + self._turns
         dq = self._signs * raw.velocity[: self._dof] * ct.RAD_S_PER_VELOCITY_UNIT
-        current = raw.current * self._unit
+        current = raw.current[: self._dof] * self._unit[: self._dof]  # A, arm joints (servo side sign)
         gripper = None
         if self.has_gripper:
             travel = self.config.gripper_sign * (pos[-1] - self.calibration.gripper_open)

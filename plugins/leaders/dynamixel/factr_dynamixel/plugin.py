@@ -1,9 +1,10 @@
-"""Entry-point module: registers the Dynamixel leader lazily (dynamixel-sdk is imported only when it is built)."""
+"""Entry-point module: registers the Dynamixel leaders lazily (dynamixel-sdk is imported only when one is built)."""
 
 from factr_api.plugins import hookimpl
-from factr_dynamixel.config import DynamixelLeaderConfig
+from factr_dynamixel.config import DynamixelLeaderConfig, EmulatedDynamixelLeaderConfig
 
 
 @hookimpl
 def factr_register_leaders(register):
     register("factr_dynamixel.leader:DynamixelLeader", config_cls=DynamixelLeaderConfig)
+    register("factr_dynamixel.emulated_leader:EmulatedDynamixelLeader", config_cls=EmulatedDynamixelLeaderConfig)

@@ -59,7 +59,10 @@ def test_sync_read_returns_the_servo_state(pair):
 
 
 def test_lost_and_corrupt_answers_are_retried_within_bound(pair):
-    emu, bus = pair
+    emu, fast_bus = pair
+    fast_bus.close()
+    # a long timeout, so that on a loaded machine only the injected faults cause retries (exact counts below)
+    bus = DynamixelBus(emu.port, packet_timeout_ms=150, retries=3).open()
     emu.faults.drop_responses = 2  # both lost within one sync read: one retry
     assert bus.read_state([1, 2, 3]).position.shape == (3,)
     assert bus.retry_count == 1
@@ -184,3 +187,28 @@ def test_latency_timer_check_gives_the_fix(tmp_path, monkeypatch):
     (dev / "latency_timer").write_text("1\n")
     assert latency.latency_advice("/dev/ttyUSB0") is None
     assert latency.read_latency_timer("/dev/pts/3") is None
+
+
+def test_gripper_style_use_current_based_position_and_present_current(pair):
+    """What a follower's XM430-W350-T gripper does: current-based position mode, squeeze an object, read the
+    current as the grasp-force proxy."""
+    emu, bus = pair
+    bus.write(3, ct.OPERATING_MODE, 1, ct.MODE_CURRENT_BASED_POSITION)
+    bus.write(3, ct.GOAL_CURRENT, 2, 150)  # caps the squeeze at 150 x 2.69 mA
+    bus.set_torque([3], True)
+    bus.write(3, ct.GOAL_POSITION, 4, round(5.0 / ct.RAD_PER_PULSE))  # closing, 2 rad away
+    # an object at 3.2 rad, stiff as a 50 N·m/rad spring
+    emu.external_torque = lambda t, servos: {3: -50.0 * max(0.0, servos[3].q - 3.2)}
+    emu.advance(1.0)  # contact rings (lightly damped), then settles
+    assert bus.read_current_a(3, "XM430-W350-T") == pytest.approx(150 * 0.00269, rel=1e-6)
+    squeeze = 150 * 0.00269 * 4.1 / 2.3  # N·m at the capped current
+    q = bus.read(3, ct.PRESENT_POSITION, 4, signed=True) * ct.RAD_PER_PULSE
+    assert q == pytest.approx(3.2 + squeeze / 50.0, abs=2 * ct.RAD_PER_PULSE)  # held at the object, short of the goal
+
+
+def test_changing_a_servo_id_moves_it_on_the_bus(pair):
+    emu, bus = pair
+    bus.write(1, ct.ID, 1, 7)
+    assert bus.ping(7) == 1220
+    with pytest.raises(BusLost):
+        bus.ping(1)

@@ -101,3 +101,15 @@ def test_corrupt_or_foreign_files_are_clear_errors(tmp_path):
     with pytest.raises(FactrError, match="servo models"):
         cal.check_matches("a", [1, 2, 3], ["XM430-W210-T"] * 3, path)
     cal.check_matches("a", [1, 2, 3], ["XC330-T288-T"] * 3, path)
+    with pytest.raises(FactrError, match="2 joint offsets, this arm 3 joints"):  # configured without the trigger
+        cal.check_matches("a", [1, 2, 3], ["XC330-T288-T"] * 3, path, n_joints=3)
+
+
+def test_config_signs_that_disagree_with_the_stored_calibration_are_refused(emulator, tmp_path):
+    cfg = emulator_config(emulator, tmp_path)
+    set_arm_pose(emulator, POSE)
+    calibrate_leader(cfg)
+    flipped = cfg.model_copy(update={"joint_signs": [-s for s in SIGNS]})
+    with pytest.raises(FactrError, match="differ from the signs"):
+        DynamixelLeader(flipped).connect()
+    assert not any(s.torque_enabled for s in emulator.servos.values())

@@ -73,3 +73,30 @@ def test_detect_new_port_sees_the_adapter_appear_or_vanish():
     assert detect_new_port(lambda: next(seen), sleep=lambda s: None) == ("removed", "/dev/ttyUSB1")
     with pytest.raises(TimeoutError):
         detect_new_port(lambda: ["/dev/ttyS0"], timeout_s=1.0, sleep=lambda s: None)
+
+
+def test_the_shipped_example_leader_config_is_valid():
+    from pathlib import Path
+
+    from factr_dynamixel.config import DynamixelLeaderConfig
+
+    data = yaml.safe_load((Path(__file__).parents[1] / "examples" / "leader.yaml").read_text())
+    cfg = DynamixelLeaderConfig.model_validate(data)
+    assert cfg.declared_dof() == 7 and cfg.servo_models.count("XM430-W210-T") == 2
+
+
+def test_calibrate_takes_the_leader_of_a_job(emulator, tmp_path, capsys):
+    from factr_api.plugins import make_plugin_manager
+
+    if not make_plugin_manager().registry.has("follower", "mujoco"):
+        pytest.skip("needs a 7-joint follower type (factr-mujoco) for a valid job")
+    place_near_calibration_pose(emulator)
+    leader = {"type": "dynamixel", "port": emulator.port, "leader_id": "job_arm", "calibration_dir": str(tmp_path),
+              "packet_timeout_ms": 40, "joint_signs": SIGNS}
+    job = {"job": "teleop", "arms": [{"name": "right", "leader": leader, "follower": {"type": "mujoco", "arm": "panda"}}]}
+    path = tmp_path / "job.yaml"
+    path.write_text(yaml.safe_dump(job))
+    assert main(["calibrate", str(path), "--arm", "0", "--yes", "--set", "arms.0.leader.leader_id=job_arm_b"]) == 0
+    assert (tmp_path / "job_arm_b.json").exists()
+    assert main(["calibrate", str(path), "--arm", "3", "--yes"]) == 2
+    assert "--arm 3 does not exist" in capsys.readouterr().err

@@ -1,13 +1,10 @@
 """The Dynamixel leader through the emulator: contract, readings, the bytes of the currents it sends, faults and
 torque-off on every exit path."""
 
-import math
-import os
 import signal
 import subprocess
 import sys
 import textwrap
-import time
 
 import numpy as np
 import pytest
@@ -55,7 +52,7 @@ class TestDynamixelLeaderContract(LeaderConformance):
 
 class TestRegistration(RegistrationConformance):
     plugin_module = plugin
-    expected = {("leader", "dynamixel")}
+    expected = {("leader", "dynamixel"), ("leader", "dynamixel_emulated")}
 
 
 def test_connect_configures_current_mode_and_watchdog_before_torque(leader, emulator):
@@ -107,6 +104,9 @@ def test_writes_currents_with_the_right_bytes(leader, emulator):
                 round(0.2 / kt_xc / 0.001)]
     assert raw == expected  # signs: joints 2 and 5 are mounted reversed
     assert [emulator.servo(i).goal_current_raw for i in IDS] == expected
+    state = leader.read()  # present current comes back in A, per arm joint
+    np.testing.assert_allclose(state.current, np.array(expected[:7]) * [0.001, 0.00269, 0.001, 0.00269, 0.001,
+                                                                          0.001, 0.001])
 
 
 def test_commanded_torque_moves_the_joint_that_way(leader, emulator):
@@ -186,7 +186,9 @@ def test_hardware_error_during_a_session_stops_with_the_reason(leader, emulator)
     assert not any(emulator.servo(i).torque_enabled for i in IDS)
 
 
-def test_sigterm_switches_torque_off(emulator, tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_signals_switch_torque_off(emulator, tmp_path, sig):
+    """SIGTERM (handler) and Ctrl-C (KeyboardInterrupt, then the atexit hook: the child never closes)."""
     cfg = calibrate_on(emulator, tmp_path)
     child = textwrap.dedent(f"""
         import sys, time
@@ -204,8 +206,9 @@ def test_sigterm_switches_torque_off(emulator, tmp_path):
     try:
         assert proc.stdout.readline().strip() == "ready", proc.stderr.read()
         assert all(emulator.servo(i).torque_enabled for i in IDS)
-        proc.send_signal(signal.SIGTERM)
-        assert proc.wait(timeout=20) == 128 + signal.SIGTERM
+        proc.send_signal(sig)
+        code = proc.wait(timeout=20)
+        assert code == (128 + signal.SIGTERM if sig == signal.SIGTERM else -signal.SIGINT)
     finally:
         proc.kill()
     assert not any(emulator.servo(i).torque_enabled for i in IDS)
@@ -340,9 +343,20 @@ def test_gravity_compensation_through_the_bus_holds_the_emulated_arm(leader, emu
         state = leader.read()
         ctx = TorqueContext(state.t, dt, state, dynamics=leader.dynamics)
         leader.write_torque(term.compute(ctx) if compensate else np.zeros(7))
+        leader.bus.ping(1)  # a round trip: the sync write has been applied before time moves on
         emulator.advance(dt)
     drift = np.degrees(np.abs(leader.read().q - q0)).max()
     if compensate:
         assert drift < 2.0
     else:
         assert drift > 10.0
+
+
+def test_missing_urdf_is_refused_before_torque(emulator, tmp_path):
+    pytest.importorskip("factr_leader.model.dynamics")
+    from factr_api.errors import ConfigError
+
+    cfg = calibrate_on(emulator, tmp_path, urdf=str(tmp_path / "nope.urdf"))
+    with pytest.raises(ConfigError, match="does not exist"):
+        DynamixelLeader(cfg).connect()
+    _assert_no_torque(emulator)

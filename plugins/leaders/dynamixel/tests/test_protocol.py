@@ -51,3 +51,25 @@ def test_parser_resynchronises_and_reports_bad_crc():
     assert isinstance(out[0], proto.Packet) and out[0].dxl_id == 5 and out[0].params == bytes([132, 0, 4, 0])
     assert isinstance(out[1], proto.BadPacket) and out[1].dxl_id == 6
     assert len(out) == 2
+
+
+def test_emulator_survives_malformed_instructions():
+    import os
+    import select
+
+    from factr_dynamixel.emulator import DynamixelEmulator
+
+    with DynamixelEmulator([(1, "XC330-T288-T")], realtime=False) as emu:
+        fd = os.open(emu.port, os.O_RDWR | os.O_NOCTTY)
+        try:
+            os.write(fd, proto.instruction_packet(0xFE, proto.INST_SYNC_WRITE, b"\x66"))  # truncated params
+            os.write(fd, proto.instruction_packet(1, 0x77))  # unknown instruction -> Instruction Error status
+            os.write(fd, proto.instruction_packet(1, proto.INST_PING))
+            got = b""
+            while len(got) < 11 + 14 and select.select([fd], [], [], 2.0)[0]:
+                got += os.read(fd, 100)
+        finally:
+            os.close(fd)
+        packets = list(proto.PacketParser().feed(got))
+        assert [p.params[0] for p in packets] == [proto.ERR_INSTRUCTION, 0]  # error byte of each status
+        assert packets[1].params[1:3] == bytes([1220 & 0xFF, 1220 >> 8])

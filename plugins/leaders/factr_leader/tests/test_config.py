@@ -74,3 +74,17 @@ def test_a_missing_urdf_fails_when_the_leader_is_built_with_its_config_path():
 
     with pytest.raises(ConfigError, match="urdf: URDF file '/no/such.urdf' does not exist"):
         SimLeader(SimLeader.Config(urdf="/no/such.urdf"))
+
+
+def test_model_based_terms_refuse_a_leader_without_a_model():
+    from factr_leader.terms.gravity import GravityTerm
+    from factr_leader.terms.null_space import NullSpaceTerm
+
+    class NoModelLeader:
+        type_name = "no_model"
+        dof = 7
+        dynamics = None
+
+    for term in (GravityTerm(GravityTerm.Config()), NullSpaceTerm(NullSpaceTerm.Config())):
+        with pytest.raises(ConfigError, match="needs a leader with a rigid-body model"):
+            term.bind(NoModelLeader())

@@ -3,7 +3,12 @@
 import numpy as np
 import pytest
 
-from factr_api.testing.conformance import LeaderConformance, RegistrationConformance, TorqueTermConformance
+from factr_api.testing.conformance import (
+    LeaderConformance,
+    OperatorDrivenLeaderConformance,
+    RegistrationConformance,
+    TorqueTermConformance,
+)
 from factr_leader import plugin
 from factr_leader.model.dynamics import PinocchioDynamics
 from factr_leader.sim.leader import SimLeader
@@ -97,3 +102,15 @@ def test_registration_is_lazy():
             "bad = [m for m in ('mujoco', 'pinocchio') if m in sys.modules]; print(bad); sys.exit(1 if bad else 0)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stdout + out.stderr
+
+
+class TestSimLeaderOperatorDrivenDynamic(OperatorDrivenLeaderConformance):
+    def make(self):
+        return SimLeader(SimLeader.Config(mode="dynamic"))
+
+
+class TestSimLeaderOperatorDrivenKinematic(OperatorDrivenLeaderConformance):
+    tolerance = 1e-12
+
+    def make(self):
+        return SimLeader(SimLeader.Config(mode="kinematic"))

@@ -47,6 +47,9 @@ def test_formula_with_damping_and_staleness_fade():
     for age, fade in ((0.0, 1.0), (0.05, 1.0), (0.075, 0.5), (0.1, 0.0), (5.0, 0.0), (float("inf"), 0.0)):
         out = term.compute(TorqueContext(t=0.0, dt=0.002, leader=ls, follower=fs, follower_age=age))
         np.testing.assert_allclose(out, fade * 0.5 * term.k_fp * tau_ext - 0.1 * dq, atol=1e-12)
+    corrupt = FollowerState(t=0.0, q=HOME, dq=np.zeros(7), tau_ext=np.r_[np.nan, tau_ext[1:]])
+    np.testing.assert_allclose(term.compute(TorqueContext(t=0.0, dt=0.002, leader=ls, follower=corrupt,
+                                                          follower_age=0.0)), -0.1 * dq)
     no_follower = term.compute(TorqueContext(t=0.0, dt=0.002, leader=ls, follower=None))
     np.testing.assert_allclose(no_follower, -0.1 * dq)
     assert np.abs(full).max() > 0.1

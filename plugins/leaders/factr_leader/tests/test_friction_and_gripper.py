@@ -83,6 +83,8 @@ def test_gripper_ema_matches_the_formula():
     assert term.compute(_ctx(0.0, np.zeros(7), follower=fs)) == pytest.approx(-0.04)
     # a stale current counts as zero: the push decays by (1 - alpha) per tick
     assert term.compute(_ctx(0.0, np.zeros(7), follower=fs, age=1.0)) == pytest.approx(-0.036)
+    nan = FollowerState(t=0.0, q=np.zeros(7), dq=np.zeros(7), gripper_current=float("nan"))
+    assert term.compute(_ctx(0.0, np.zeros(7), follower=nan)) == pytest.approx(-0.036 * 0.9)
     assert GripperFeedbackTerm.target == "gripper"
 
 
@@ -95,7 +97,7 @@ def test_gripper_feedback_pushes_the_trigger_open_against_the_finger():
     from factr_leader.terms.gravity import GravityTerm
 
     free = run_loop(leader, [GravityTerm(GravityTerm.Config())], seconds=2.0)["gripper"][-1]
-    leader.reset_state(q0, 0.0)
+    leader.reset_to(q0, 0.0)
     leader.set_operator_target(q0, gripper=0.8)
     terms = [GravityTerm(GravityTerm.Config()), GripperFeedbackTerm(GripperFeedbackTerm.Config(k_h=0.1))]
     pushed = run_loop(leader, terms, seconds=2.0, follower_state=lambda t, s: state)["gripper"][-1]

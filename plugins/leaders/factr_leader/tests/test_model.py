@@ -55,7 +55,7 @@ def test_mujoco_and_pinocchio_see_the_same_gravity():
     rng = np.random.default_rng(2)
     for _ in range(5):
         q = rng.uniform(-2, 2, 7)
-        leader.reset_state(q)
+        leader.reset_to(q)
         mujoco.mj_forward(leader.model, leader.data)
         np.testing.assert_allclose(leader.data.qfrc_bias[leader.idx.dof], leader.dynamics.gravity(q), atol=1e-9)
 

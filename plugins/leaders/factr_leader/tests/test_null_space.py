@@ -57,6 +57,16 @@ def test_bounded_at_a_singularity():
     assert np.all(np.isfinite(tau)) and np.linalg.norm(tau) <= np.linalg.norm(tau0) + 1e-9
 
 
+def test_undamped_at_a_singularity_is_the_exact_pseudo_inverse_projection():
+    term = NullSpaceTerm(NullSpaceTerm.Config(k_p=0.5, k_d=0.05, damping=0.0))
+    q = np.zeros(7)
+    tau = term.compute(_ctx(q, np.full(7, 0.3)))
+    jac = DYN.jacobian(q)
+    tau0 = -0.5 * (q - HOME) - 0.05 * 0.3
+    np.testing.assert_allclose(tau, tau0 - np.linalg.pinv(jac) @ jac @ tau0, atol=1e-9)
+    assert np.linalg.norm(jac @ tau) < 1e-9
+
+
 class _JointSpring(TorqueTerm):
     """The same PD to q_rest without the projection, to compare with."""
 

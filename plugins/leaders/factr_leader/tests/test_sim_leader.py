@@ -19,7 +19,7 @@ def test_gravity_compensation_alone_holds_the_leader_still(pose):
     leader = SimLeader(SimLeader.Config(initial_q=pose, hand={"mode": "off"}))
     leader.connect()
     log = run_loop(leader, [GravityTerm(GravityTerm.Config())], seconds=3.0)
-    drift = np.degrees(np.abs(log["q"][-1] - np.asarray(pose)))
+    drift = np.degrees(np.abs(log["q"] - np.asarray(pose))).max(axis=0)  # worst over the 3 s, per joint
     assert drift.max() < 2.0, drift
 
 
@@ -89,3 +89,45 @@ def test_servo_saturation_is_the_datasheet_stall_torque():
     assert leader.applied_gripper_torque == pytest.approx(1.0)
     leader.close()
     assert not leader.torque_enabled and np.all(leader.data.ctrl == 0)
+
+
+def test_reset_to_starts_an_episode_at_rest_with_the_clock_at_zero():
+    leader = SimLeader(SimLeader.Config())
+    leader.connect()
+    leader.set_operator_target(np.asarray(POSES[0]) + 0.3, gripper=1.0)
+    run_loop(leader, [GravityTerm(GravityTerm.Config())], seconds=0.5)
+    assert leader.sim_time > 0.4
+    leader.reset_to(POSES[2], gripper=0.25)
+    s = leader.read()
+    np.testing.assert_allclose(s.q, POSES[2])
+    np.testing.assert_array_equal(s.dq, np.zeros(7))
+    assert s.t == 0.0 and s.gripper == pytest.approx(0.25)
+    # the old hand target is gone: with gravity compensated nothing pulls the arm away
+    run_loop(leader, [GravityTerm(GravityTerm.Config())], seconds=1.0)
+    assert np.degrees(np.abs(leader.read().q - POSES[2])).max() < 1.0
+
+
+def test_clock_follows_the_session_at_any_tick_length():
+    leader = SimLeader(SimLeader.Config(timestep_s=0.0005))
+    leader.connect()
+    dt = 1.0 / 300.0  # 6.67 physics steps per tick
+    for _ in range(300):
+        leader.advance(dt)
+    assert leader.sim_time == pytest.approx(1.0, abs=1e-9)
+    assert leader.data.time == pytest.approx(1.0, abs=0.0005)  # physics within one step of the clock
+
+
+def test_cartesian_hand_brings_the_end_effector_to_the_target_pose():
+    leader = SimLeader(SimLeader.Config(hand={"mode": "cartesian"}))
+    leader.connect()
+    target = np.asarray(POSES[0]) + np.array([0.2, 0.15, 0.0, 0.2, 0.1, -0.15, 0.2])
+    leader.set_operator_target(target)
+    p0, _ = leader.dynamics.ee_pose(leader.read().q)
+    p_t, R_t = leader.dynamics.ee_pose(target)
+    assert np.linalg.norm(p_t - p0) > 0.03
+    run_loop(leader, [GravityTerm(GravityTerm.Config())], seconds=3.0)
+    p, R = leader.dynamics.ee_pose(leader.read().q)
+    assert np.linalg.norm(p - p_t) < 0.003  # m: the hand holds the handle where the target puts it
+    angle = np.arccos(np.clip((np.trace(R_t.T @ R) - 1) / 2, -1, 1))
+    assert angle < 0.05
+    assert np.linalg.norm(leader.hand_wrench[:3]) < 0.5  # at rest only friction is left for the hand

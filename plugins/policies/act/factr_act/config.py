@@ -60,7 +60,7 @@ VisionConfig = Annotated[Union[ViTEncoderConfig, TimmEncoderConfig], Field(discr
 
 
 class NoiseAugConfig(FactrModel):
-    """Appendix baseline: Gaussian noise on the (unnormalised, 0..1) images with a probability, instead of a curriculum."""
+    """Appendix baseline: Gaussian noise on the 0..1 images with a probability, instead of a curriculum."""
 
     probability: float = Field(0.5, ge=0, le=1, description="chance per sample of adding noise")
     level: float = Field(0.1, gt=0, description="noise std on 0..1 pixel values")
@@ -147,6 +147,18 @@ class ActPolicyConfig(PluginConfig):
                 f"execution.open_loop_steps ({self.execution.open_loop_steps}) exceeds chunk_size ({self.chunk_size})"
             )
         return self
+
+    def method_label(self, curriculum: Optional[dict] = None) -> str:
+        """The paper's name for this set-up; `curriculum` is the train section's curriculum (dict or None)."""
+        if not self.use_force:
+            return "ACT (vision-only)"
+        if self.force_conditioning == "adanorm":
+            return "AdaNorm"
+        if self.noise_aug is not None:
+            return "NoiseAug"
+        if curriculum and curriculum.get("operator"):
+            return "FACTR"
+        return "ACT (vision+force)"
 
     def uses_force(self) -> bool:
         """True when the policy reads observation.effort (the job validator rejects followers without torque)."""

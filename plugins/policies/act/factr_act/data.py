@@ -39,7 +39,8 @@ def feature_spec_for(config: ActPolicyConfig, features: dict) -> FeatureSpec:
             continue
         key = f"observation.{name}"
         if key not in features:
-            hint = " (a force policy needs external joint torque; record with a torque source)" if name == "effort" else ""
+            hint = (" (a force policy needs external joint torque; record with a torque source)"
+                    if name == "effort" else "")
             raise ConfigError(path, f"the policy reads '{key}' but the dataset does not have it{hint}. "
                                     f"Dataset features: {sorted(features)}")
         low_dim.append(name)
@@ -138,7 +139,10 @@ def open_training_data(dataset_root, config: ActPolicyConfig, val_fraction: floa
     stats = feature_stats(train_eps, ["action", *spec.low_dim])
     train = ChunkDataset(train_eps, spec, config.chunk_size)
     val = ChunkDataset(val_eps, spec, config.chunk_size) if val_eps and sum(e.length for e in val_eps) else None
-    info = {"train_episodes": train_ids, "val_episodes": val_ids, "fps": reader.fps, "root": str(dataset_root)}
+    extra = reader.info.get("factr") or {}  # the recorder keeps factr's own fields (e.g. the sim task) here
+    task = extra.get("task") or reader.info.get("task")
+    info = {"train_episodes": train_ids, "val_episodes": val_ids, "fps": reader.fps, "root": str(dataset_root),
+            "task": task.get("type") if isinstance(task, dict) else task}
     return spec, train, val, stats, info
 
 
@@ -151,7 +155,8 @@ class ResumableBatchSampler(torch.utils.data.Sampler):
                  steps: int | None = None):
         if global_batch % world:
             raise ConfigError("train.batch_size", f"{global_batch} is not divisible by the {world} processes")
-        self.n, self.batch, self.seed, self.start, self.world, self.rank = n, global_batch, seed, start_step, world, rank
+        self.n, self.batch, self.seed, self.start = n, global_batch, seed, start_step
+        self.world, self.rank = world, rank
         self.steps = steps
         self._perms: dict[int, np.ndarray] = {}
 

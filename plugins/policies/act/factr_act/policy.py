@@ -29,8 +29,10 @@ class ActPolicy(Policy):
     Config = ActPolicyConfig
 
     def __init__(self, config: ActPolicyConfig, spec: FeatureSpec, normalizer: Normalizer, model,
-                 device: str = "cpu", fps: Optional[float] = None):
+                 device: str = "cpu", fps: Optional[float] = None, metadata: Optional[dict] = None):
         self.config, self.spec, self.normalizer = config, spec, normalizer
+        # task, method, step, dataset of the checkpoint (what evaluation reports and checks against)
+        self.metadata: dict = dict(metadata or {})
         self.model = model.to(device).eval()
         self.device = torch.device(device)
         self.fps = fps
@@ -47,8 +49,12 @@ class ActPolicy(Policy):
         spec = FeatureSpec.from_dict(ckpt["spec"])
         model = build_model(config, spec)
         load_model_state(model, ckpt["model"], f"checkpoint {checkpoint_path}")
-        return cls(config, spec, Normalizer.from_state_dict(ckpt["stats"]), model, device,
-                   fps=(ckpt.get("data") or {}).get("fps"))
+        data = ckpt.get("data") or {}
+        curriculum = (ckpt.get("train_config") or {}).get("curriculum")
+        metadata = {"task": data.get("task"), "method": config.method_label(curriculum), "step": ckpt.get("step"),
+                    "dataset": data.get("root"), "checkpoint": str(checkpoint_path)}
+        return cls(config, spec, Normalizer.from_state_dict(ckpt["stats"]), model, device, fps=data.get("fps"),
+                   metadata=metadata)
 
     @classmethod
     def train(cls, job: Any, registry: Any, progress: Optional[Any] = None) -> str:
@@ -59,6 +65,30 @@ class ActPolicy(Policy):
     @property
     def needs_effort(self) -> bool:
         return self.config.use_force
+
+    @property
+    def trained_task(self) -> Optional[str]:
+        """The sim task type of the training dataset, when its recorder stored one."""
+        return self.metadata.get("task")
+
+    @property
+    def method_label(self) -> Optional[str]:
+        """'FACTR', 'ACT (vision+force)', 'ACT (vision-only)', 'AdaNorm' or 'NoiseAug'."""
+        return self.metadata.get("method")
+
+    @property
+    def action_dim(self) -> int:
+        return self.spec.action_dim
+
+    @property
+    def action_names(self) -> Optional[list]:
+        """Names of the action entries as the dataset recorded them (joints, then gripper), when known."""
+        return self.spec.action_names
+
+    @property
+    def cameras(self) -> list[str]:
+        """Camera names the policy reads: each step needs ``observation.images.<name>``."""
+        return list(self.spec.cameras)
 
     def configure_execution(self, mode: Optional[str] = None, ensemble_k: Optional[float] = None,
                             open_loop_steps: Optional[int] = None) -> None:

@@ -3,7 +3,8 @@ TensorBoard, DDP (torchrun; gloo on CPU, nccl on CUDA).
 
 Determinism: the model is initialised from the job seed; batches are a pure function of (seed, step)
 (`ResumableBatchSampler`); crops come from a generator seeded with (seed, step), each process keeping its slice
-of the global batch's; dropout/noise use the global torch RNG whose state the checkpoint carries. So a resumed run reproduces the uninterrupted loss curve.
+of the global batch's; dropout/noise use the global torch RNG whose state the checkpoint carries. So a resumed
+run reproduces the uninterrupted loss curve.
 """
 
 from __future__ import annotations
@@ -56,9 +57,9 @@ def build_curriculum(train_cfg, registry, steps: int):
     if c.operator is None:
         return None, None, None
     ctx = BuildContext(extras={"total_steps": steps})
-    op = registry.get("curriculum_operator", c.operator.type, "train.curriculum.operator").cls.from_config(c.operator, ctx)
-    sched = registry.get("curriculum_scheduler", c.scheduler.type, "train.curriculum.scheduler").cls.from_config(
-        c.scheduler, ctx)
+    op_cls = registry.get("curriculum_operator", c.operator.type, "train.curriculum.operator").cls
+    sched_cls = registry.get("curriculum_scheduler", c.scheduler.type, "train.curriculum.scheduler").cls
+    op, sched = op_cls.from_config(c.operator, ctx), sched_cls.from_config(c.scheduler, ctx)
     space = getattr(op, "space", None) or getattr(c.operator, "space", "pixel")
     return (op, None, sched) if space == "pixel" else (None, op, sched)
 
@@ -268,10 +269,12 @@ class Trainer:
                 self.scheduler.observe(done, {"force_attention": float(share)})
         self._scalars(done, metrics)
 
+    TAGS = {"val_loss": "loss/val", "val_force_attention": "attention/force_val"}
+
     def _scalars(self, done: int, metrics: dict) -> None:
         if self.writer is not None:
             for k, v in metrics.items():
-                self.writer.add_scalar(k if "/" in k else f"{k.split('_')[0]}/{k}", v, done)
+                self.writer.add_scalar(self.TAGS.get(k, k), v, done)
 
     def checkpoint_payload(self) -> dict:
         states = [torch.get_rng_state()]
@@ -322,5 +325,7 @@ def train_job(job, registry, progress=None) -> str:
     trainer = Trainer(job, registry, Path(cfg.dataset), output, rank, world, progress, device)
     path = trainer.run()
     if path is None and rank == 0:
+        if cfg.resume is not None and trainer.step >= cfg.steps:
+            return str(cfg.resume)  # resumed from a finished run: nothing left to train
         raise FactrError("training finished without writing a checkpoint")
     return str(path) if path is not None else ""

@@ -70,3 +70,12 @@ def test_train_section_composes_and_checks_the_curriculum(registry):
     with pytest.raises(ConfigError, match="scheduler is missing"):
         validate_job({"job": "train", "train": {"policy": {"type": "act"}, "dataset": "x",
                                                 "curriculum": {"operator": {"type": "blur"}}}}, registry)
+
+
+def test_method_labels_name_the_paper_methods():
+    blur = {"operator": {"type": "blur"}, "scheduler": {"type": "linear"}}
+    assert ActPolicyConfig(use_force=False).method_label(blur) == "ACT (vision-only)"
+    assert ActPolicyConfig().method_label({"operator": None, "scheduler": None}) == "ACT (vision+force)"
+    assert ActPolicyConfig().method_label(blur) == "FACTR"
+    assert ActPolicyConfig(force_conditioning="adanorm").method_label() == "AdaNorm"
+    assert ActPolicyConfig(noise_aug={}).method_label() == "NoiseAug"

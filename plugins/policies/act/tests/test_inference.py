@@ -7,6 +7,7 @@ from factr_act.plots import attention_series, plot_attention, plot_torque_norm
 from factr_act.policy import ActPolicy, ensemble
 from factr_api.data import DatasetReader
 from factr_api.errors import FactrError
+from factr_api.testing.conformance import PolicyConformance
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -87,3 +88,18 @@ def test_loading_a_non_checkpoint_is_a_clear_error(tmp_path):
         ActPolicy.load(str(bad))
     with pytest.raises(FactrError, match="not found"):
         ActPolicy.load(str(tmp_path / "missing.pt"))
+
+
+class TestActPolicyContract(PolicyConformance):
+    policy_class = ActPolicy
+    action_dim = 3
+
+    @pytest.fixture(autouse=True)
+    def _inputs(self, tiny_checkpoint, tiny_dataset):
+        self.checkpoint, self.dataset = tiny_checkpoint, tiny_dataset
+
+    def make_checkpoint(self, tmp_path):
+        return self.checkpoint
+
+    def observation(self):
+        return observations(self.dataset, 1)[0]

@@ -74,6 +74,7 @@ def test_curriculum_operator_never_acts_in_eval_mode(registry, tiny_dataset, tmp
     trainer.run()
     policy = ActPolicy.load(str(tmp_path / "final.pt"))
     assert policy.model._curriculum == (None, None) and not policy.model.training
+    assert policy.method_label == "FACTR" and policy.metadata["step"] == 2
 
 
 def test_inference_uses_the_training_preprocessing(registry, tiny_dataset, tmp_path, make_job):
@@ -137,3 +138,17 @@ def test_checkpoint_that_does_not_match_the_config_is_rejected(registry, tiny_da
     cfg = ActPolicyConfig.model_validate({**ckpt["policy_config"], "d_model": 64})
     with pytest.raises(FactrError, match="shape mismatches"):
         load_model_state(build_model(cfg, FeatureSpec.from_dict(ckpt["spec"])), ckpt["model"], "test")
+
+
+def test_adaptive_scheduler_is_fed_the_measured_force_attention(registry, tiny_dataset, tmp_path, make_job):
+    needs_curriculum(registry)
+    curriculum = {"operator": {"type": "blur", "space": "latent", "axis": "tokens"},
+                  "scheduler": {"type": "adaptive", "signal": "force_attention", "sigma0": 3.0,
+                                "target_attention": 0.01, "smoothing": 0.0, "fast_decay_steps": 2}}
+    trainer = Trainer(make_job(registry, tiny_dataset, tmp_path, steps=10, log_every=1, curriculum=curriculum),
+                      registry, tiny_dataset, tmp_path)
+    trainer.run(stop_at=3)
+    # the force token holds well over 1% of the attention, so sigma fell at the fast rate, far below linear (2.1)
+    assert trainer.sigma(3) == pytest.approx(0.0)
+    assert trainer.scheduler.state_dict() == read_checkpoint(
+        tmp_path / "checkpoints" / "step_0000003.pt")["curriculum"]

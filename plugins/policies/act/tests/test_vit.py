@@ -6,6 +6,7 @@ import torch
 from factr_act.config import ViTEncoderConfig
 from factr_act.vision.vit import ViTEncoder, sincos_2d
 from factr_api.errors import FactrError
+from factr_api.testing.conformance import VisionEncoderConformance
 
 
 def timm_state_dict(dim=192, depth=2, heads=3, grid=14, num_classes=10, seed=0):
@@ -96,3 +97,17 @@ def test_timm_encoder_without_timm_is_a_clear_error():
 
     with pytest.raises(FactrError, match="pip install"):
         TimmEncoder(TimmEncoderConfig())
+
+
+class TestViTContract(VisionEncoderConformance):
+    image_size = (64, 64)
+
+    def make(self):
+        return ViTEncoder(ViTEncoderConfig(size="tiny", depth=1, image_size=64))
+
+
+class TestViTClassTokenContract(VisionEncoderConformance):
+    image_size = (32, 32)
+
+    def make(self):
+        return ViTEncoder(ViTEncoderConfig(size="tiny", depth=1, image_size=32, tokens="cls"))

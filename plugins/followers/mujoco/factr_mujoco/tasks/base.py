@@ -13,22 +13,17 @@ from factr_mujoco.tasks.objects import add_object, apply_physics
 
 
 class SimTask(Task):
-    """Subclasses set `TRAIN`/`TEST` (shipped variants), `SHAPES` (shapes the task can play with), and
+    """Subclasses set `TRAIN`/`TEST` (shipped variants; the config class says which shapes fit), and
     implement `add_fixtures(spec)`, `place(world, rng, variant)`, `_success_now(world)`."""
 
     TRAIN: ClassVar[list[ObjectVariant]] = []
     TEST: ClassVar[list[ObjectVariant]] = []
-    SHAPES: ClassVar[tuple[str, ...]] = ("box",)
     hold_s: float = 0.5  # the success state must last this long
 
     def __init__(self, config):
         self.config = config
         self.sets: dict[str, list[ObjectVariant]] = {"train": list(self.TRAIN), "test": list(self.TEST)}
-        for name, variants in config.objects.items():
-            for i, v in enumerate(variants):
-                if v.shape not in self.SHAPES:
-                    raise ConfigError(f"task.objects.{name}.{i}.shape",
-                                      f"task '{self.type_name}' plays with {', '.join(self.SHAPES)}, not '{v.shape}'")
+        for name, variants in config.objects.items():  # validated by the config (shape, size, placement)
             self.sets[name] = [v.to_variant() for v in variants]
         self.variant = self.default_variant()
         self._held_since = None

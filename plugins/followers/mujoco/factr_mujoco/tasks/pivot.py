@@ -17,7 +17,7 @@ from factr_mujoco.configs import PivotConfig
 from factr_mujoco.tasks.base import SimTask
 from factr_mujoco.tasks.objects import OBJECT, object_speed
 
-WALL_HALF = (0.02, 0.25, 0.015)  # m: a low stop (a lip) behind the face x = wall_x; it forms the corner
+WALL_HALF = (0.02, 0.25, 0.1)  # m, the fixture block behind the face x = wall_x
 UPRIGHT_TOL_DEG = 15.0
 
 
@@ -43,7 +43,6 @@ class PivotTask(SimTask):
     arms = 1
     needs_gripper = False
     max_duration_s = 15.0
-    SHAPES = ("box", "cylinder")
     TRAIN = [
         ObjectVariant("wood_block", "box", (0.075, 0.04, 0.025), (0.72, 0.55, 0.35, 1.0), mass=0.15, friction=0.8),
         ObjectVariant("blue_block", "box", (0.07, 0.035, 0.028), (0.2, 0.35, 0.8, 1.0), mass=0.2, friction=0.9),
@@ -72,7 +71,7 @@ class PivotTask(SimTask):
         spec.worldbody.add_geom(
             name="wall", type=6, size=list(WALL_HALF), pos=[self.wall_x + WALL_HALF[0], self.config.object_y,
                                                             WALL_HALF[2]],
-            rgba=[0.55, 0.55, 0.6, 1], friction=[0.6, 0.005, 0.0001], contype=ENV_CONTYPE,
+            rgba=[0.55, 0.55, 0.6, 1], friction=[0.3, 0.005, 0.0001], contype=ENV_CONTYPE,
             conaffinity=ENV_CONAFFINITY)
 
     def place(self, world, rng: np.random.Generator, variant: ObjectVariant) -> None:
@@ -103,7 +102,7 @@ class PivotTask(SimTask):
             return False
         pos, _ = world.object_pose()
         half_len = lying_frame(self.variant)[0]
-        if pos[2] < 0.8 * half_len or pos[2] > half_len + 0.02:  # standing on its end on the table
+        if pos[2] < 0.8 * half_len or pos[2] > half_len + 2 * WALL_HALF[2] + 0.01:  # on its end, on table or step
             return False
         lin, ang = object_speed(world)
         if lin > 0.02 or ang > 0.3:

@@ -20,7 +20,7 @@ FINGER_HALF = 0.011  # m, from the TCP axis to the finger's pushing face
 UP = np.array([0.0, 0.0, 1.0])
 PIVOT_RATE = np.radians(40.0)  # rad/s of commanded rotation
 LEAD = np.radians(15.0)
-LEVER_FROM = np.radians(20.0)  # from here a horizontal push on the far edge lifts it
+LADDER_END = 92.0  # deg: a little past upright, so it ends leaning on the wall
 
 
 def _frame(theta: float, d: np.ndarray):
@@ -39,6 +39,7 @@ class PivotExpert(ScriptedExpert):
         self.phase = "approach"
         self.phi = 0.0
         self.t_last = None
+        self.t_end = None
 
     def _measure(self, world):
         pos, _ = world.object_pose()
@@ -75,25 +76,22 @@ class PivotExpert(ScriptedExpert):
                 self.corner = near_end - half_thick * normal
                 self.phi = theta
             speed = 0.1
-        elif self.phase == "pivot":  # lift the far end by friction: press its end face while moving up along it
-            self.phi = min(self.phi + PIVOT_RATE * dt, theta + LEAD)
+        elif self.phase == "pivot":
+            # Press the end face and move up along it: friction lifts the far end. The object turns like a
+            # ladder: its near top edge slides down the wall, its near bottom edge back along the table.
+            self.phi = min(self.phi + PIVOT_RATE * dt, theta + LEAD, np.radians(LADDER_END))
             a, n = _frame(self.phi, d)
-            contact = self.corner + 2 * half_len * a + (half_thick + push_height) * n
+            near_bottom = self.corner - d * 2 * half_thick * np.sin(self.phi)
+            contact = near_bottom + 2 * half_len * a + (half_thick + push_height) * n
             goal = contact + a * FINGER_HALF - a * 0.012
-            if theta > LEVER_FROM:
-                self.phase, self.phi = "lever", theta
-            speed = 0.3
-        elif self.phase == "lever":
-            # push horizontally just above the raised far bottom edge: the lever arm is the edge's height
-            self.phi = min(self.phi + PIVOT_RATE * dt, theta + LEAD, np.radians(90.0))
-            a, _ = _frame(self.phi, d)
-            edge = self.corner + 2 * half_len * a
-            goal = edge - d * FINGER_HALF + d * 0.015 + UP * 0.012
-            if self.task.tilt_deg(world) < 4.0:
+            if self.phi >= np.radians(LADDER_END) - 1e-9 and self.t_end is None:
+                self.t_end = t
+            if self.task.tilt_deg(world) < 2.0 or (self.t_end is not None and t - self.t_end > 0.5):
                 self.phase, self.retreat_from = "retreat", self.mover.point.copy()
+                self.retreat_dir = a
             speed = 0.3
-        elif self.phase == "retreat":  # straight back first, so friction does not drag the object along
-            goal = self.retreat_from - d * 0.06
+        elif self.phase == "retreat":  # off the end face along its normal first, so friction drags nothing
+            goal = self.retreat_from + self.retreat_dir * 0.05
             if self.mover.at(goal):
                 self.phase = "release"
             speed = 0.15

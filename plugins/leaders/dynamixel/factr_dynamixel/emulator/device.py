@@ -78,6 +78,7 @@ class DynamixelEmulator:
         # push on the shafts every physics step.
         self.external_torque = external_torque
         self.received: deque[Received] = deque(maxlen=log_size)
+        self.errors: list[str] = []  # exceptions raised while handling packets (should stay empty)
         self.lock = threading.RLock()
         self._parser = proto.PacketParser()
         self._master: Optional[int] = None
@@ -192,7 +193,10 @@ class DynamixelEmulator:
                 time.sleep(0.002)
                 continue
             for packet in self._parser.feed(data):
-                self._handle(packet)
+                try:
+                    self._handle(packet)
+                except Exception as exc:  # a malformed packet must not kill the bus; keep it for the test to see
+                    self.errors.append(f"{type(exc).__name__}: {exc} while handling {packet!r}")
                 self._flush()
 
     def _flush(self) -> None:
@@ -273,9 +277,12 @@ class DynamixelEmulator:
             return
         addr = int.from_bytes(packet.params[0:2], "little")
         for s in self._targets(packet):
+            old_id = s.dxl_id
             err = s.write(addr, packet.params[2:])
             if packet.dxl_id != proto.BROADCAST_ID:
-                self._send(proto.status_packet(s.dxl_id, s.status_error(err)))
+                self._send(proto.status_packet(old_id, s.status_error(err)))  # answers under the old ID
+            if s.dxl_id != old_id:  # ID(7) was rewritten: the servo answers to its new ID from now on
+                self.servos[s.dxl_id] = self.servos.pop(old_id)
 
     def _sync_read(self, packet) -> None:
         addr = int.from_bytes(packet.params[0:2], "little")

@@ -102,7 +102,8 @@ class EmulatedServo:
     def _refresh_present(self) -> None:
         self._set(ct.PRESENT_POSITION, 4, round(self.q / ct.RAD_PER_PULSE))
         self._set(ct.PRESENT_VELOCITY, 4, round(self.dq / ct.RAD_S_PER_VELOCITY_UNIT))
-        self._set(ct.PRESENT_CURRENT, 2, round(self.current_a / self.model.current_unit_a))
+        # the current loop settles far faster than a bus transaction, so the present current is the command
+        self._set(ct.PRESENT_CURRENT, 2, round(self.commanded_current() / self.model.current_unit_a))
         self._set(ct.REALTIME_TICK, 2, int(self.time * 1000) % 32768)
         self._set(ct.MOVING, 1, int(abs(self.dq) > 0.02))
         self._set(ct.PRESENT_INPUT_VOLTAGE, 2, 120)

@@ -32,7 +32,6 @@ class OperatorHand:
         self._jacr = np.zeros((3, model.nv))
         self._quat = np.zeros(4)
         self._quat_t = np.zeros(4)
-        self._qerr = np.zeros(4)
         self._rotvec = np.zeros(3)
         self.torque = np.zeros(dof)  # N·m the hand applied on the arm joints, last physics step
         self.wrench = np.zeros(6)  # cartesian mode: force (N) and moment (N·m) at the EE, world frame
@@ -49,6 +48,7 @@ class OperatorHand:
             mujoco.mj_kinematics(self.model, td)
             self.p_target[:] = td.site_xpos[self.idx.ee_site]
             self.R_target[:] = td.site_xmat[self.idx.ee_site].reshape(3, 3)
+            mujoco.mju_mat2Quat(self._quat_t, td.site_xmat[self.idx.ee_site])
 
     def apply(self, data: mujoco.MjData) -> None:
         """Write the hand's joint torque into data.qfrc_applied (kinematics of `data` must be current)."""
@@ -80,7 +80,6 @@ class OperatorHand:
         dq = data.qvel[idx.dof]
         p = data.site_xpos[idx.ee_site]
         mujoco.mju_mat2Quat(self._quat, data.site_xmat[idx.ee_site])
-        mujoco.mju_mat2Quat(self._quat_t, self.R_target.reshape(9))
         mujoco.mju_subQuat(self._rotvec, self._quat_t, self._quat)  # rotation from current to target, body frame
         R = data.site_xmat[idx.ee_site].reshape(3, 3)
         rot_err = R @ self._rotvec

@@ -51,7 +51,7 @@ class SimLeader(Leader, Simulated, OperatorDriven):
         self._kin_target: Optional[np.ndarray] = None
         self._gripper_target: Optional[float] = None
         self._t = 0.0
-        self.reset_state(config.initial_q, config.initial_gripper)
+        self.reset_to(config.initial_q, config.initial_gripper)
 
     # -- Leader ------------------------------------------------------------------------------------------------
     @property
@@ -73,8 +73,10 @@ class SimLeader(Leader, Simulated, OperatorDriven):
     def connect(self) -> None:
         self._connected = True
 
-    def reset_state(self, q, gripper: Optional[float] = None) -> None:
-        """Place the leader at rest at `q` (rad) with the trigger at `gripper` (0..1); clears torques and hand."""
+    def reset_to(self, q, gripper: Optional[float] = None, t: float = 0.0) -> None:
+        """Start an episode: the leader at rest at `q` (rad), the trigger at `gripper` (0..1), torques and the
+        hand's target cleared, the clock at `t` (0 by default, as a reset MuJoCo world restarts at 0, so leader
+        and follower timestamps stay comparable for the staleness checks)."""
         q = as_joint_vector(q, self._dof, "leader reset pose")
         d = self.data
         mujoco.mj_resetData(self.model, d)
@@ -85,7 +87,9 @@ class SimLeader(Leader, Simulated, OperatorDriven):
         self._kin_q = q.copy()
         self._kin_dq[:] = 0.0
         self._kin_target = None
-        self._t = 0.0
+        self._gripper_target = None
+        self._t = float(t)
+        self._pending_s = 0.0
         self.applied_torque[:] = 0.0
         self.applied_gripper_torque = 0.0
         self.hand.q_target = None
@@ -180,13 +184,17 @@ class SimLeader(Leader, Simulated, OperatorDriven):
         if self.kinematic:
             self._advance_kinematic(dt)
             return
-        n = max(1, int(round(dt * self._steps_per_s)))
+        # Whole physics steps; a tick that is not a multiple of the step carries the remainder to the next one,
+        # so the leader's clock is exactly the session's and its physics never drifts from it by a step.
+        self._pending_s += dt
+        n = int(self._pending_s * self._steps_per_s + 1e-9)
+        self._pending_s -= n * self.model.opt.timestep
         m, d = self.model, self.data
         for _ in range(n):
             mujoco.mj_step1(m, d)  # positions/velocities current: the hand sees the state it acts on
             self.hand.apply(d)
             mujoco.mj_step2(m, d)
-        self._t += n * m.opt.timestep
+        self._t += dt
 
     def _advance_kinematic(self, dt: float) -> None:
         if self._kin_target is not None:

@@ -28,6 +28,7 @@ def staleness_fade(age: float, stale_after_s: float, fade_s: float) -> float:
 
 
 class ForceFeedbackTerm(TorqueTerm):
+    uses_follower = True  # the safety supervisor fades this term out when the follower goes stale
     type_name = "force_feedback"
     Config = ForceFeedbackConfig
 
@@ -61,7 +62,9 @@ class ForceFeedbackTerm(TorqueTerm):
             raise RuntimeError("force_feedback was not bound to a leader/follower (ControlLaw.bind)")
         tau = self._neg_kfd * ctx.dq
         follower = ctx.follower
-        if follower is not None and follower.tau_ext is not None:
+        # A missing or corrupt (NaN) reading relays nothing: it must not poison the whole tick's torque (the NaN
+        # guard would then drop gravity compensation too).
+        if follower is not None and follower.tau_ext is not None and np.isfinite(follower.tau_ext).all():
             fade = staleness_fade(ctx.follower_age, self.config.stale_after_s, self.config.fade_s)
             if fade == 1.0:
                 tau += self._scale * follower.tau_ext

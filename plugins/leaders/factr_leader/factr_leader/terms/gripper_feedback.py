@@ -4,11 +4,14 @@ stops arriving (older than `stale_after_s`) counts as zero, so the trigger's pus
 
 from __future__ import annotations
 
+import math
+
 from factr_api.interfaces import TorqueContext, TorqueTerm
 from factr_leader.term_configs import GripperFeedbackConfig
 
 
 class GripperFeedbackTerm(TorqueTerm):
+    uses_follower = True  # the safety supervisor fades this term out when the follower goes stale
     type_name = "gripper_feedback"
     Config = GripperFeedbackConfig
     target = "gripper"
@@ -27,5 +30,7 @@ class GripperFeedbackTerm(TorqueTerm):
         current = 0.0
         if f is not None and f.gripper_current is not None and ctx.follower_age <= self.config.stale_after_s:
             current = float(f.gripper_current)
+            if not math.isfinite(current):  # a corrupt reading counts as no reading
+                current = 0.0
         self._tau = self.alpha * (-self.k_h * current) + (1.0 - self.alpha) * self._tau
         return self._tau

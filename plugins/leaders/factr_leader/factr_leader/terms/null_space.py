@@ -46,6 +46,9 @@ class NullSpaceTerm(TorqueTerm):
         if leader.dof != self.q_rest.size:
             raise ConfigError("torque_terms", f"null_space.q_rest has {self.q_rest.size} values but the leader "
                                               f"has {leader.dof} joints")
+        if getattr(leader, "dynamics", None) is None:
+            raise ConfigError("torque_terms", f"null_space needs a leader with a rigid-body model (leader.dynamics); "
+                                              f"leader type '{getattr(leader, 'type_name', '?')}' has none")
         if self._dynamic and not hasattr(getattr(leader, "dynamics", None), "inverse_mass_matrix"):
             raise ConfigError("torque_terms", "null_space projector 'dynamic' needs a leader model with a mass "
                                               "matrix; use projector: pseudoinverse")
@@ -57,18 +60,19 @@ class NullSpaceTerm(TorqueTerm):
         r = 1.0 - max(w, 0.0) / self._w0
         return self._lam_max2 * r * r
 
-    def _solve(self, a: np.ndarray, b: np.ndarray, w_matrix: np.ndarray) -> np.ndarray:
-        """(a + lambda^2 I)^-1 b, lambda from the manipulability of `w_matrix` (= J J^T)."""
-        if w_matrix is a:
-            factor, y, info = dposv(a, b)
-            w = math.prod(factor.diagonal().tolist()) if info == 0 else 0.0
-        else:
-            factor, _, info = dposv(w_matrix, b)
-            w = math.prod(factor.diagonal().tolist()) if info == 0 else 0.0
-            y = None
+    def _solve(self, a: np.ndarray, b: np.ndarray, jjt: np.ndarray) -> np.ndarray:
+        """(a + lambda^2 I)^-1 b, with lambda from the manipulability of J J^T (the product of its Cholesky
+        factor's diagonal). For the pseudoinverse projector a is J J^T, so the one factorisation also solves."""
+        factor, y, info = dposv(jjt, b)
+        w = math.prod(factor.diagonal().tolist()) if info == 0 else 0.0
         lam2 = self.damping_squared(w)
-        if lam2 > 0.0 or y is None or info != 0:
-            y = np.linalg.solve(a + lam2 * self._eye6, b)
+        if lam2 > 0.0:
+            return np.linalg.solve(a + lam2 * self._eye6, b)
+        if a is not jjt:
+            _, y, info = dposv(a, b)
+        if info != 0:
+            # undamped (damping: 0) and rank-deficient: the minimum-norm solution, i.e. the exact pseudo-inverse
+            return np.linalg.lstsq(a, b, rcond=None)[0]
         return y
 
     def compute(self, ctx: TorqueContext) -> np.ndarray:

@@ -20,7 +20,8 @@ class TimmEncoder(nn.Module, VisionEncoder):
         try:
             import timm
         except ImportError:
-            raise FactrError("vision.type 'timm' needs timm: pip install 'factr-act[timm]' (or use type 'vit')") from None
+            raise FactrError(
+                "vision.type 'timm' needs timm: pip install 'factr-act[timm]' (or use type 'vit')") from None
         self.config = config
         self.model = timm.create_model(
             config.model_name, pretrained=False, num_classes=0, img_size=config.image_size

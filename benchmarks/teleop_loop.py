@@ -1,0 +1,222 @@
+"""Haptic-loop timing, recording throughput and bimanual filter cost. Prints one JSON object.
+
+    MUJOCO_GL=egl python benchmarks/teleop_loop.py [--seconds 3]
+
+Sections:
+- wall_500hz / wall_1khz: sim leader (kinematic) + MuJoCo Panda follower on the *wall clock* at the target rate,
+  recording active (threaded recorder, one 96x96 MuJoCo camera, PNG + parquet): period p50/p99, jitter,
+  deadline misses, per-stage time, frames recorded.
+- dynamixel_1khz: the real Dynamixel leader code (dynamixel-sdk) on the Protocol 2.0 emulator + MuJoCo follower,
+  wall clock at 1 kHz with recording active.
+- sim_lockstep: the record_sim example's rig (bimanual box_lift when installed, else single-arm pivot) in
+  lockstep: simulated seconds per wall second, recording inline.
+- recording: DatasetWriter frames/s written (two 128x128 cameras + vectors, commit included).
+- bimanual_filter: placo QP collision filter, ms per tick over a motion that drives the arms into each other.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _job(data: dict):
+    from factr_api.config.compose import validate_job
+    from factr_api.plugins import make_plugin_manager
+
+    reg = make_plugin_manager().registry
+    return validate_job(data, reg), reg
+
+
+def _arm(name="arm", leader=None, terms=True):
+    arm = {"name": name, "leader": leader or {"type": "sim", "mode": "kinematic"},
+           "follower": {"type": "mujoco", "arm": "panda"}}
+    if terms:
+        arm["torque_terms"] = [{"type": "gravity"}, {"type": "force_feedback"}]
+    return arm
+
+
+def wall_loop(rate_hz: float, seconds: float, leader=None, tmp: Path = None) -> dict:
+    from factr_api.runtime.record import open_writer
+    from factr_api.runtime.recorder import ThreadedRecorder
+    from factr_api.runtime.setup import make_session
+
+    job, reg = _job({
+        "job": "record", "arms": [_arm(leader=leader)],
+        "cameras": [{"type": "mujoco", "name": "front", "width": 96, "height": 96}],
+        "teleop": {"rate_hz": rate_hz, "clock": "wall", "live": False, "safety": {"estop_signal": None}},
+        "record": {"root": str(tmp / f"wall_{int(rate_hz)}_{id(leader)}"), "episodes": 1, "fps": 30},
+    })
+    session = make_session(job, reg)
+    writer = open_writer(job, session.rig)
+    recorder = ThreadedRecorder(writer, session.rig, 30)
+    session.observers.append(recorder)
+    home = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    leader_dev = session.rig.arms[0].leader
+    if hasattr(leader_dev, "set_operator_target"):
+        session.operator = lambda t: leader_dev.set_operator_target(home + 0.2 * np.sin(t) * np.eye(7)[0])
+    try:
+        session.connect()
+        session.start()
+        session.run(0.3)  # warm-up: first renders, allocations
+        session.telemetry.__init__(rate_hz, session.telemetry.stages)
+        recorder.begin(session.now())
+        session.run(seconds)
+        pending = recorder.end(keep=True)
+        pending.wait(30)
+        out = session.telemetry.summary()
+        out["frames_recorded"] = recorder.frames_written
+        out["camera_capture_ms_mean"] = float(np.mean(recorder.capture_ms)) if recorder.capture_ms else None
+        out["trips"] = sorted(session.trips.guards())
+        return out
+    finally:
+        recorder.close()
+        session.shutdown()
+        session.rig.close()
+
+
+def dynamixel_loop(rate_hz: float, seconds: float, tmp: Path) -> dict:
+    try:
+        from factr_dynamixel.testing import emulated_factr_leader  # noqa: F401
+        from factr_dynamixel.emulator import DynamixelEmulator  # noqa: F401
+    except ImportError as exc:
+        return {"skipped": f"factr_dynamixel not installed ({exc})"}
+    from factr_dynamixel.testing import emulator_config, calibrate_on, factr_specs
+    from factr_dynamixel.emulator import DynamixelEmulator
+
+    emu = DynamixelEmulator(factr_specs(), realtime=False).start()
+    try:
+        cfg = calibrate_on(emu, str(tmp / "calib"))
+        leader = {"type": "dynamixel", **{k: v for k, v in cfg.model_dump().items() if k != "type"}}
+        return wall_loop(rate_hz, seconds, leader=leader, tmp=tmp)
+    finally:
+        emu.stop()
+
+
+def sim_lockstep(seconds: float, tmp: Path) -> dict:
+    import yaml
+
+    from factr_api.plugins import make_plugin_manager
+    from factr_api.runtime.record import open_writer
+    from factr_api.runtime.recorder import LockstepRecorder
+    from factr_api.runtime.setup import make_session, object_variants, reset_sim_episode
+
+    reg = make_plugin_manager().registry
+    data = yaml.safe_load((ROOT / "examples" / "record_sim.yaml").read_text())
+    if ("task", "box_lift") not in {(r.kind, r.type_name) for r in reg.all()}:
+        return {"skipped": "box_lift task not installed"}
+    data["record"]["root"] = str(tmp / "lockstep")
+    data["teleop"]["live"] = False
+    job, reg = _job(data)
+    session = make_session(job, reg)
+    writer = open_writer(job, session.rig)
+    recorder = LockstepRecorder(writer, session.rig, job.record.fps)
+    session.observers.append(recorder)
+    try:
+        session.connect()
+        variant = object_variants(session.rig.task, job.record.object_set)[0]
+        reset_sim_episode(session, variant, 0)
+        recorder.begin(session.now())
+        start = time.perf_counter()
+        session.run(seconds)
+        wall = time.perf_counter() - start
+        t0 = time.perf_counter()
+        recorder.end(keep=True)
+        commit = time.perf_counter() - t0
+        tel = session.telemetry.summary()
+        return {"arms": len(session.rig.arms), "cameras": len(session.rig.cameras), "sim_seconds": seconds,
+                "wall_seconds": wall, "realtime_factor": seconds / wall, "ticks_per_s": tel["ticks"] / wall,
+                "frames_recorded": recorder.frames_written, "episode_commit_s": commit,
+                "stages_ms": {k: round(v["mean"], 4) for k, v in tel["stages_ms"].items()}}
+    finally:
+        session.shutdown()
+        session.rig.close()
+
+
+def recording_throughput(frames: int, tmp: Path) -> dict:
+    from factr_api.data import DatasetWriter
+
+    rng = np.random.default_rng(0)
+    features = {f"observation.images.{c}": {"dtype": "image", "shape": [128, 128, 3]} for c in ("front", "wrist")}
+    features.update({k: {"dtype": "float32", "shape": [14]} for k in ("observation.state", "observation.effort")})
+    features.update({k: {"dtype": "float32", "shape": [16]} for k in ("action", "action.sent")})
+    # Camera-like images (smooth gradients + noise), not white noise, which no PNG compresses.
+    yy, xx = np.mgrid[0:128, 0:128]
+    base = np.stack([xx, yy, (xx + yy) // 2], axis=-1).astype(np.uint8)
+    writer = DatasetWriter(tmp / "throughput", features, fps=30)
+    start = time.perf_counter()
+    writer.begin_episode("bench")
+    for _ in range(frames):
+        frame = {k: rng.normal(size=v["shape"]) for k, v in features.items() if v["dtype"] != "image"}
+        for c in ("front", "wrist"):
+            frame[f"observation.images.{c}"] = base + rng.integers(0, 8, base.shape, dtype=np.uint8)
+        writer.add_frame(frame)
+    writer.end_episode(success=True)
+    wall = time.perf_counter() - start
+    size = sum(p.stat().st_size for p in (tmp / "throughput").rglob("*.parquet"))
+    return {"frames": frames, "cameras": 2, "image": "128x128", "frames_per_s": frames / wall,
+            "bytes_per_frame": size / frames}
+
+
+def bimanual_filter(ticks: int) -> dict:
+    from factr_api.safety.collision import BimanualCollisionFilter
+
+    home = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    f = BimanualCollisionFilter([[0, 0.35, 0, 0], [0, -0.35, 0, 0]], dt=0.002)
+    f.reset([home, home])
+    times, active = [], 0
+    ql, qr = home.copy(), home.copy()
+    for i in range(ticks):
+        a = min(1.0, i / (0.7 * ticks))
+        ql[0], qr[0] = -1.0 * a, 1.0 * a
+        ql[1] = qr[1] = -0.785 + 0.785 * a
+        ql[3] = qr[3] = -2.356 + 0.356 * a
+        t0 = time.perf_counter()
+        f([ql, qr])
+        times.append(time.perf_counter() - t0)
+        active += f.active
+    ms = np.asarray(times) * 1e3
+    return {"ticks": ticks, "pairs": f.n_pairs, "ms_mean": float(ms.mean()), "ms_p50": float(np.percentile(ms, 50)),
+            "ms_p99": float(np.percentile(ms, 99)), "ticks_filter_active": int(active),
+            "final_min_distance_m": f.min_distance_at()}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seconds", type=float, default=3.0, help="measured seconds per loop section")
+    parser.add_argument("--only", nargs="*", default=None, help="run only these sections")
+    args = parser.parse_args(argv)
+    sections = {
+        "wall_500hz": lambda tmp: wall_loop(500, args.seconds, tmp=tmp),
+        "wall_1khz": lambda tmp: wall_loop(1000, args.seconds, tmp=tmp),
+        "dynamixel_1khz": lambda tmp: dynamixel_loop(1000, args.seconds, tmp),
+        "sim_lockstep": lambda tmp: sim_lockstep(args.seconds, tmp),
+        "recording": lambda tmp: recording_throughput(150, tmp),
+        "bimanual_filter": lambda tmp: bimanual_filter(1500),
+    }
+    out = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0],
+                       "load_avg": os.getloadavg() if hasattr(os, "getloadavg") else None}}
+    with tempfile.TemporaryDirectory(prefix="factr-bench-") as tmp:
+        for name, fn in sections.items():
+            if args.only and name not in args.only:
+                continue
+            try:
+                out[name] = fn(Path(tmp))
+            except Exception as exc:  # report and go on: one missing plugin should not hide the rest
+                out[name] = {"error": f"{type(exc).__name__}: {exc}"}
+    print(json.dumps(out, indent=2, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""factr camera plugins: OpenCV (UVC webcams, ZED 2 as a UVC stereo camera, video files), synthetic."""

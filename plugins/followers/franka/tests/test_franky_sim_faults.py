@@ -1,0 +1,87 @@
+"""Faults against franky-sim: each test starts (or withholds) its own simulated robot on 127.0.0.1 and checks
+the follower fails with the right DeviceError, with nothing left running."""
+
+import socket
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from factr_api.errors import DeviceError
+
+from conftest_helpers import HOST, make_follower  # noqa: E402
+
+
+def _no_extra_threads(before):
+    deadline = time.monotonic() + 2
+    while time.monotonic() < deadline:
+        extra = [t for t in threading.enumerate() if t not in before]
+        if not extra:
+            return []
+        time.sleep(0.05)
+    return extra
+
+
+def test_server_stopping_mid_loop_gives_a_clean_error_and_leaves_nothing_running(sim_server):
+    server = sim_server()
+    threads_before = list(threading.enumerate())
+    arm = make_follower(watchdog_s=0.5)
+    arm.connect()
+    q0 = arm.read().q
+    with pytest.raises(DeviceError, match="lost the connection"):
+        for k in range(5000):
+            arm.command(q0 + 0.05 * np.sin(k / 100))
+            if k == 100:
+                server.stop()  # the robot vanishes mid-trajectory
+            time.sleep(0.002)
+    assert not arm.control_process_alive
+    with pytest.raises(DeviceError):  # stays failed, still clearly
+        arm.read()
+    arm.close()
+    arm.close()
+    assert _no_extra_threads(threads_before) == []
+
+
+def test_connection_refused_means_fci_disabled():
+    arm = make_follower()
+    with pytest.raises(DeviceError, match="FCI is not enabled"):
+        arm.connect()
+    assert not arm.control_process_alive
+    arm.close()
+
+
+def test_silent_robot_is_unreachable_and_the_connect_attempt_is_killed():
+    listener = socket.socket()  # accepts TCP but never answers the FCI handshake, like a hung control box
+    listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    listener.bind((HOST, 1337))
+    listener.listen(1)
+    try:
+        arm = make_follower(connect_timeout_s=1.0)
+        start = time.monotonic()
+        with pytest.raises(DeviceError, match="unreachable"):
+            arm.connect()
+        assert time.monotonic() - start < 30
+        assert not arm.control_process_alive
+    finally:
+        listener.close()
+
+
+def test_version_mismatch_is_explained(sim_server):
+    sim_server("--library-version", "9")
+    with pytest.raises(DeviceError, match=r"version mismatch \(robot speaks FCI protocol 9, pylibfranka speaks"):
+        make_follower().connect()
+
+
+def test_brakes_locked_is_explained(sim_server):
+    sim_server("--robot-mode", "other")
+    arm = make_follower()
+    with pytest.raises(DeviceError, match="brakes are locked"):
+        arm.connect()
+    assert not arm.control_process_alive
+
+
+def test_user_stop_is_explained(sim_server):
+    sim_server("--robot-mode", "user_stopped")
+    with pytest.raises(DeviceError, match="user stop"):
+        make_follower().connect()

@@ -1,0 +1,1 @@
+"""factr plugin: torque sources (tau_ext, gripper_current, wrist_ft)."""
