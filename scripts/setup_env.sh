@@ -32,6 +32,6 @@ echo "[setup] installing torch==2.13.0 (CPU) first"
 echo "[setup] installing factr and ${#DISTS[@]} distributions (editable)"
 args=()
 for d in "${DISTS[@]}"; do args+=(-e "$ROOT/$d"); done
-"${PIP[@]}" install -c "$ROOT/constraints.txt" "${args[@]}" "pytest>=8"
+"${PIP[@]}" install -c "$ROOT/constraints.txt" "${args[@]}" "pytest>=8" "hypothesis>=6"
 echo "$stamp" > "$stamp_file"
 echo "[setup] done: $VENV"

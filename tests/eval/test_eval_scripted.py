@@ -24,18 +24,26 @@ class ExpertOn(ScriptedExpertPolicy):
 
     def bind(self, world, task):
         super().bind(world, task)
-        self.hold, self.t0, self.was_success = None, 0.0, False
+        self.hold, self.t0, self.knocked = None, 0.0, False
+        if self.replan and not hasattr(task, "_unwrapped_perturb"):
+            # a scripted policy cannot see; it is told when the evaluator knocks the object down
+            task._unwrapped_perturb = task.perturb
+
+            def perturb(world, rng):
+                task._unwrapped_perturb(world, rng)
+                self.knocked = True
+
+            task.perturb = perturb
 
     def act(self, observation):
         if self.task.variant.name not in self.objects:
             if self.hold is None:
                 self.hold = np.array(observation["observation.state"])
             return self.hold
-        now = bool(self.task.success(self._world))
-        if self.replan and self.was_success and not now:  # knocked down: plan the pivot afresh
+        if self.knocked:  # plan the pivot afresh
+            self.knocked = False
             self._expert.reset(self._world)
             self.t0 = observation["t"]
-        self.was_success = now
         return super().act({**observation, "t": observation["t"] - self.t0})
 
 

@@ -11,6 +11,9 @@ from factr_api.testing.conformance.torque_source import TorqueSourceConformance
 from factr_api.testing.conformance.torque_term import TorqueTermConformance
 
 __all__ = [
+    "CameraConformance",
+    "CurriculumOperatorConformance",
+    "CurriculumSchedulerConformance",
     "FollowerConformance",
     "LeaderConformance",
     "OperatorDrivenLeaderConformance",

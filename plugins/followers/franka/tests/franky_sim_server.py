@@ -6,6 +6,9 @@ process would never get to answer. Prints ``READY`` once it accepts connections.
 Fault options emulate what a real robot reports, on the same protocol:
   --library-version N   behave like a robot whose firmware speaks protocol version N: a client speaking another
                         version gets the handshake status "incompatible library version" (a version mismatch)
+  --reflex-after-ticks N  once a motion has run N ticks, abort it the way a real robot does on a collision
+                        reflex (robot mode Reflex, joint_reflex in last_motion_errors, the Move command answered
+                        "reflex aborted"), once; automatic error recovery then clears it
   --robot-mode MODE     report this robot mode while idle (``other``: brakes locked / not in FCI mode;
                         ``user_stopped``: the external activation device is pressed)
 """
@@ -20,6 +23,7 @@ import sys
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--library-version", type=int, default=None)
+    parser.add_argument("--reflex-after-ticks", type=int, default=None)
     parser.add_argument("--robot-mode", choices=["normal", "other", "user_stopped"], default="normal")
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
@@ -41,6 +45,9 @@ def main() -> None:
 
         franka_robot_server.FrankaRobotServer.robot_state = property(robot_state)
 
+    if args.reflex_after_ticks is not None:
+        _reflex_once_after(args.reflex_after_ticks)
+
     with MujocoSimulator(enable_visualization=False) as sim:
         sim.add_robot()
         with franky_sim.SimulationServer(sim, hostname_candidates=["127.0.0.1"]) as server:
@@ -49,6 +56,49 @@ def main() -> None:
                 server.run_forever()
             except KeyboardInterrupt:
                 pass
+
+
+JOINT_REFLEX = 6  # index of joint_reflex in libfranka's error array
+
+
+def _reflex_once_after(ticks: int) -> None:
+    from franky_sim import franka_robot_protocol as proto
+    from franky_sim import franka_robot_server
+    from franky_sim.franka_robot_protocol import BaseCommand, MoveStatus, RobotCommand, RobotMode
+
+    server_cls = franka_robot_server.FrankaRobotServer
+    state = {"ticks": 0, "fired": False, "in_reflex": False}
+    send_state = server_cls.send_state
+    base_state = server_cls.robot_state
+
+    def robot_state(self):
+        s = base_state.fget(self)
+        if state["in_reflex"]:
+            errors = [False] * len(s.last_motion_errors)
+            errors[JOINT_REFLEX] = True
+            s = s.replace(robot_mode=RobotMode.kReflex, last_motion_errors=tuple(errors))
+        return s
+
+    def send_state_with_reflex(self):
+        if self.current_motion_id and not state["fired"]:
+            state["ticks"] += 1
+            if state["ticks"] >= ticks:
+                state["fired"] = state["in_reflex"] = True
+                motion = self.current_motion_id
+                self.stop_motion(send_preemption_signal=False)
+                self.reset_current_motion_id()
+                BaseCommand.send_response(self._tcp_socket, RobotCommand.kMove, motion, MoveStatus.kReflexAborted)
+        send_state(self)
+
+    recover = proto.AutomaticErrorRecoveryCommand.handle
+
+    def handle_recovery(self, server):
+        state["in_reflex"] = False
+        return recover(self, server)
+
+    server_cls.robot_state = property(robot_state)
+    server_cls.send_state = send_state_with_reflex
+    proto.AutomaticErrorRecoveryCommand.handle = handle_recovery
 
 
 def _refuse_other_versions(server_version: int) -> None:

@@ -85,3 +85,37 @@ def test_user_stop_is_explained(sim_server):
     sim_server("--robot-mode", "user_stopped")
     with pytest.raises(DeviceError, match="user stop"):
         make_follower().connect()
+
+
+def test_reflex_without_auto_recover_stops_with_an_explanation(sim_server):
+    sim_server("--reflex-after-ticks", "200")
+    arm = make_follower()
+    arm.connect()
+    q0 = arm.read().q
+    with pytest.raises(DeviceError, match="reflex") as err:
+        for _ in range(3000):
+            arm.command(q0)
+            time.sleep(0.002)
+    assert "auto_recover" in str(err.value)
+    assert not arm.control_process_alive
+    arm.close()
+
+
+def test_reflex_with_auto_recover_recovers_and_keeps_tracking(sim_server):
+    sim_server("--reflex-after-ticks", "200")
+    with make_follower(auto_recover=True, max_recoveries=2) as arm:
+        arm.connect()
+        q0 = arm.read().q
+        deadline = time.monotonic() + 20
+        while not arm.events and time.monotonic() < deadline:
+            arm.command(q0)
+            time.sleep(0.002)
+        assert arm.events and "automatic error recovery 1" in arm.events[0]
+        ticks = arm.control_ticks
+        target = q0 + np.array([0.05, 0, 0, 0.05, 0, 0, 0])
+        for _ in range(400):
+            arm.command(target)
+            time.sleep(0.004)
+        assert arm.control_ticks > 50 and arm.control_ticks != ticks  # a new motion runs
+        np.testing.assert_allclose(arm.read().q, target, atol=0.02)
+        assert arm.control_process_alive

@@ -63,9 +63,10 @@ def test_pressing_on_the_table_gives_jt_f(arm):
     expected = jacp[:, h.dofs].T @ force
     tau = f.read().tau_ext
     assert np.linalg.norm(tau - expected) < 0.05 * np.linalg.norm(expected)
-    # and at rest the joint springs balance it: K (q_ref - q) - D dq = -tau_ext
-    spring = h.controller.kp * (h.controller.reference - h.q()) - h.controller.kd * h.dq()
-    np.testing.assert_allclose(spring, -tau, atol=0.05 * np.abs(tau).max())
+    # and at rest the motors balance it: applied torque - gravity/bias = -tau_ext (an independent check)
+    mujoco.mj_forward(m, d)
+    motor = d.ctrl[h.actuators] - d.qfrc_bias[h.dofs]
+    np.testing.assert_allclose(motor, -tau, atol=0.05 * np.abs(tau).max())
 
 
 def test_free_motion_reads_only_sensor_noise():

@@ -73,3 +73,4 @@ def test_emulator_survives_malformed_instructions():
         packets = list(proto.PacketParser().feed(got))
         assert [p.params[0] for p in packets] == [proto.ERR_INSTRUCTION, 0]  # error byte of each status
         assert packets[1].params[1:3] == bytes([1220 & 0xFF, 1220 >> 8])
+        assert emu.errors == []

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from factr_mujoco.arms import ArmModel
+from factr_mujoco.arms.panda import FINGER_ARMATURE, FINGER_SOLREF
 
 # (joint axis, offset of this joint from the previous one along z (m), link length to the next joint (m),
 #  link radius (m), mass (kg))
@@ -44,10 +45,11 @@ def add_parallel_gripper(body, prefix: str, finger_names: tuple[str, str]) -> No
     hand.add_camera(name="wrist", pos=[0.08, 0.0, 0.03], xyaxes=[0, 1, 0, 0.8, 0, 0.6], fovy=75)
     for sign, name in ((1, finger_names[0]), (-1, finger_names[1])):
         f = hand.add_body(name=f"{prefix}{name}_body", pos=[0, 0, 0.05])
-        f.add_joint(name=name, type=2, axis=[0, sign, 0], range=[0, 0.04], armature=0.01, damping=[5.0, 0, 0])
+        f.add_joint(name=name, type=2, axis=[0, sign, 0], range=[0, 0.04], armature=FINGER_ARMATURE,
+                    damping=[20.0, 0, 0], solref_limit=FINGER_SOLREF)
         # pad: 2 cm wide, 8 cm long; at q=0 the pads touch in the middle (closed), 0.04 = open
         f.add_geom(type=6, size=[0.01, 0.006, 0.04], pos=[0, sign * 0.006, 0.04], mass=0.075,
-                   friction=[1.0, 0.005, 0.0001], rgba=[0.6, 0.6, 0.6, 1])
+                   friction=[1.0, 0.005, 0.0001], rgba=[0.6, 0.6, 0.6, 1], solref=FINGER_SOLREF)
 
 
 def build_iiwa14():

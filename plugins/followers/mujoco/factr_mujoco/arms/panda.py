@@ -43,7 +43,11 @@ FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 # Rotor inertia reflected through the gearbox; the URDF has none, and without it the light distal links make a
 # stiff PD loop at 500 Hz unstable. Values are of the order of Franka's identified reflected inertias.
 ARMATURE = (0.1, 0.1, 0.1, 0.1, 0.05, 0.05, 0.05)
-FRICTION_LOSS = 0.0
+# MuJoCo's soft constraints are as stiff as the moving mass allows: a 15 g finger under 35 N would sink
+# centimetres into a joint limit or an object. The spindle drive's reflected inertia and the stiffest stable
+# constraint time constant (2 physics steps) keep finger penetration below a millimetre.
+FINGER_ARMATURE = 0.2
+FINGER_SOLREF = [0.004, 1.0]
 
 
 def build_panda():
@@ -56,14 +60,18 @@ def build_panda():
         j.damping = [0.5, 0.0, 0.0]
     for name in FINGERS:
         j = spec.joint(name)
-        j.armature = 0.01
-        j.damping = [5.0, 0.0, 0.0]
+        j.armature = FINGER_ARMATURE
+        j.damping = [20.0, 0.0, 0.0]
+        j.solref_limit = FINGER_SOLREF
     spec.body("panda_hand_tcp").add_site(name="tcp", size=[0.005, 0.005, 0.005], group=4)
     spec.body("panda_hand").add_site(name="flange", size=[0.005, 0.005, 0.005], group=4)
     # Looking along the fingers from behind the hand, like a wrist-mounted RealSense.
     spec.body("panda_hand").add_camera(name="wrist", pos=[0.08, 0.0, 0.03], xyaxes=[0, 1, 0, 0.8, 0, 0.6], fovy=75)
     for g in spec.geoms:
         g.friction = [1.0, 0.005, 0.0001]
+    for finger in ("panda_leftfinger", "panda_rightfinger"):
+        for g in spec.body(finger).geoms:
+            g.solref = FINGER_SOLREF
     return spec
 
 
