@@ -42,6 +42,40 @@ def _overrides(mapping: dict) -> list[str]:
     return [f"{key}={json.dumps(value)}" for key, value in (mapping or {}).items()]
 
 
+def _fingerprint(job, stage: str) -> str:
+    """What a stage's result depends on (its job minus where outputs go), hashed: a rerun reuses a result
+    only when nothing that shaped it changed."""
+    import hashlib
+
+    data = job.model_dump(mode="json")
+    data.pop("job", None)
+    data.pop("output_dir", None)
+    if stage == "train":
+        data.pop("eval", None)
+    for section in ("train", "eval"):
+        if isinstance(data.get(section), dict):
+            data[section].pop("output", None)
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _file_stamp(path) -> str:
+    st = Path(path).stat()
+    return f"{st.st_size}-{int(st.st_mtime)}"
+
+
+def _check_curriculum(job, label: str) -> None:
+    """A warm-up as long as the training would only fail when that method's training starts; say so now."""
+    from factr_api.errors import ConfigError
+
+    sched = job.train.curriculum.scheduler
+    warm = getattr(sched, "warmup_steps", 0) or 0
+    total = getattr(sched, "total_steps", None) or job.train.steps
+    if sched is not None and warm >= total:
+        raise ConfigError(f"methods[{label}].train.curriculum.scheduler.warmup_steps",
+                          f"warm-up of {warm} steps is not shorter than the {total} steps the curriculum runs; "
+                          "lower it (e.g. in the method's presets) or train longer")
+
+
 class Experiment:
     def __init__(self, path: str, preset: str | None, extra: list[str], out: str | None):
         from factr_api.config import apply_overrides, load_yaml
@@ -104,6 +138,7 @@ class Experiment:
         for m in self.methods:
             slug = _slug(m["label"])
             train_job = self.job("train", m, **{"train.dataset": str(dataset), "train.output": str(self.out / slug / "train")})
+            _check_curriculum(train_job, m["label"])
             plans.append((m, slug, train_job))
         record_job = self.job("record", None, **{"record.root": str(dataset)})
         t0 = time.perf_counter()
@@ -153,14 +188,15 @@ class Experiment:
         from factr_api.runtime.jobs import run_job
 
         done = Path(job.train.output) / "DONE.json"
+        fingerprint = _fingerprint(job, "train")
         if done.is_file():
-            checkpoint = json.loads(done.read_text())["checkpoint"]
-            if Path(checkpoint).is_file():
-                console.print(f"{job.train.output}: trained already ({checkpoint}); reusing it")
-                return checkpoint
+            record = json.loads(done.read_text())
+            if record.get("fingerprint") == fingerprint and Path(record["checkpoint"]).is_file():
+                console.print(f"{job.train.output}: trained already with this config; reusing {record['checkpoint']}")
+                return record["checkpoint"]
         state = run_job(job, self.registry, console)
         done.parent.mkdir(parents=True, exist_ok=True)
-        done.write_text(json.dumps({"checkpoint": state["checkpoint"]}) + "\n")
+        done.write_text(json.dumps({"checkpoint": state["checkpoint"], "fingerprint": fingerprint}) + "\n")
         return state["checkpoint"]
 
     def _eval(self, method, slug, eval_pass, checkpoint, console):
@@ -169,12 +205,15 @@ class Experiment:
 
         out = self.out / slug / eval_pass["name"]
         path = out / "results.json"
-        if path.is_file():
-            console.print(f"{path}: evaluated already; reusing it")
-            return EvalResults.load(path), path
         job = self.job("eval", method, eval_pass, **{"eval.checkpoint": checkpoint, "eval.output": str(out),
                                                     "eval.label": method["label"], "eval.report": False})
+        fingerprint = _fingerprint(job, "eval") + "/" + _file_stamp(checkpoint)
+        stamp = out / "DONE.json"
+        if path.is_file() and stamp.is_file() and json.loads(stamp.read_text()).get("fingerprint") == fingerprint:
+            console.print(f"{path}: evaluated already with this config and checkpoint; reusing it")
+            return EvalResults.load(path), path
         state = run_job(job, self.registry, console)
+        stamp.write_text(json.dumps({"fingerprint": fingerprint}) + "\n")
         return EvalResults.load(state["eval_results"]), Path(state["eval_results"])
 
     def _expert(self, eval_pass, console):
@@ -274,14 +313,14 @@ def main(argv=None) -> int:
             exp.registry = registry()
             exp.job("record", None)
             for m in exp.methods:
-                exp.job("train", m)
+                _check_curriculum(exp.job("train", m), m["label"])
                 for e in exp.evals:
                     exp.job("eval", m, e, **{"eval.checkpoint": args.experiment})
             console.print(f"{args.experiment}: valid ({len(exp.methods)} methods, {len(exp.evals)} eval passes)")
             return 0
         exp.run(console, only_record=args.record_only)
     except FactrError as exc:
-        console.print(f"[bold red]error:[/] {exc}", highlight=False)
+        console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
         return exc.exit_code
     return 0
 

@@ -186,7 +186,7 @@ def bimanual_filter(ticks: int) -> dict:
         times.append(time.perf_counter() - t0)
         active += f.active
     ms = np.asarray(times) * 1e3
-    return {"ticks": ticks, "pairs": f.n_pairs, "ms_mean": float(ms.mean()), "ms_p50": float(np.percentile(ms, 50)),
+    return {"ticks": ticks, "qp_solves": f.solves, "pairs": f.n_pairs, "ms_mean": float(ms.mean()), "ms_p50": float(np.percentile(ms, 50)),
             "ms_p99": float(np.percentile(ms, 99)), "ticks_filter_active": int(active),
             "final_min_distance_m": f.min_distance_at()}
 

@@ -103,6 +103,8 @@ def object_variants(task, job) -> list[tuple[str, list]]:
     for i, name in enumerate(job.eval.object_sets):
         try:
             variants = list(task.object_set(name))
+        except ConfigError as exc:  # the task's own message, at the list entry that asked for it
+            raise ConfigError(f"eval.object_sets.{i}", exc.message) from None
         except (KeyError, ValueError) as exc:
             raise ConfigError(f"eval.object_sets.{i}", f"task '{job.task.type}' has no object set '{name}' "
                                                        f"({exc}); use train, test, or a set under task.objects") from None
@@ -292,6 +294,11 @@ def _policy_summary(policy) -> dict:
         value = getattr(config, key, None)
         if value is not None:
             summary[key] = value if isinstance(value, (str, int, float, bool)) else str(value)
+    meta = getattr(policy, "metadata", None)
+    if isinstance(meta, dict):
+        for key in ("method", "step"):
+            if meta.get(key) is not None:
+                summary[key] = meta[key]
     describe = getattr(policy, "describe", None)
     if callable(describe):
         try:

@@ -305,5 +305,5 @@ class TeleopSession:
         self.trips.condition(True, t, ar.arm.name, guard, lambda: f"{type(exc).__name__}: {exc}")
 
     def summary(self) -> dict:
-        return {"telemetry": self.telemetry.summary(), "safety": self.trips.summary(),
+        return {"telemetry": self.telemetry.summary(), "safety": {**self.trips.summary(), "by_guard": self.trips.grouped()},
                 "modes": {ar.arm.name: ar.supervisor.mode for ar in self._arms}}

@@ -44,7 +44,7 @@ def reset_sim_episode(session: TeleopSession, variant, seed: int) -> None:
     rig.task.reset(world, np.random.default_rng(seed), variant)
     for arm in rig.arms:
         # A simulated leader can be put where its follower is, so no start-up alignment is needed.
-        reset = getattr(arm.leader, "reset_state", None)
+        reset = getattr(arm.leader, "reset_to", None) or getattr(arm.leader, "reset_state", None)
         if reset is not None:
             state = arm.follower.read()
             reset(state.q, state.gripper if getattr(arm.leader, "has_gripper", False) else None)
@@ -87,8 +87,19 @@ def report(console, session: TeleopSession, saved: Path) -> None:
         f"period p50 {tel.get('period_ms_p50', 0):.3f} ms p99 {tel.get('period_ms_p99', 0):.3f} ms, "
         f"{tel['deadline_misses']} deadline misses"
     )
-    for trip in session.trips.trips:
-        console.print(f"[yellow]safety[/] {trip.guard} [{trip.arm}] t={trip.t:.3f}s: {trip.detail}", highlight=False)
+    rows = session.trips.grouped()
+    if rows:
+        from rich.table import Table
+
+        table = Table(title="safety supervisor", title_justify="left")
+        for col in ("guard", "arm", "times", "ticks active", "first at", "first reason"):
+            table.add_column(col)
+        for row in rows:
+            table.add_row(row["guard"], row["arm"], str(row["count"]), str(row["active_ticks"]),
+                          f"{row['first_t']:.3f} s", row["detail"], style="yellow" if row["fault"] else None)
+        console.print(table)
+    else:
+        console.print("safety supervisor: no guard acted")
     console.print(f"session record: {saved}")
 
 

@@ -29,6 +29,10 @@ PREFIXES = ("left/", "right/")
 
 class BimanualCollisionFilter:
     TRIGGER_M = 0.05  # distances below min_distance + this enter the QP as constraints
+    # No point of a Panda's capsules (hand included) lies farther than this from any of its joint axes, so a joint
+    # motion dq moves any point by at most REACH_M * |dq|: the bound behind the free-space shortcut below.
+    REACH_M = 1.3
+    CHECK_EVERY = 10
 
     def __init__(self, bases: Sequence[Sequence[float]], min_distance: float = 0.03,
                  table_height: Optional[float] = 0.0, table_margin: float = 0.02, dt: float = 0.002):
@@ -63,6 +67,13 @@ class BimanualCollisionFilter:
         avoid.configure("arms and table apart", "hard", 1.0)
         self.solver = solver
         self._started = False
+        self._q: list[np.ndarray] = []  # the filtered configuration per arm (what the robot model holds)
+        self._clearance: Optional[float] = None  # a lower bound of the min pair distance at _q; None: unknown
+        self._kinematics_stale = False
+        self._last_measured = float("inf")
+        self._solves_since_check = 0
+        self.calls = 0
+        self.solves = 0  # ticks that needed the QP (the others were provably clear of every margin)
         self.active = False  # True on ticks where the filtered target differs from the request
 
     @classmethod
@@ -79,32 +90,63 @@ class BimanualCollisionFilter:
 
     def reset(self, qs: Sequence[np.ndarray]) -> None:
         """Start from the followers' measured configurations."""
-        for names, q in zip(self.joints, qs):
+        self._set_model(qs)
+        self.robot.update_kinematics()
+        self._kinematics_stale = False
+        self._clearance = None
+        self._started = True
+
+    def _set_model(self, qs) -> None:
+        self._q = [np.asarray(q, dtype=float).copy() for q in qs]
+        for names, q in zip(self.joints, self._q):
             for name, value in zip(names, q):
                 self.robot.set_joint(name, float(value))
-        self.robot.update_kinematics()
-        self._started = True
 
     def __call__(self, targets: Sequence[np.ndarray]) -> list[np.ndarray]:
         """Filtered targets, one (7,) array per arm. Without a `reset()` first, the filter starts at `targets`."""
+        targets = [np.asarray(t, dtype=float) for t in targets]
         if not self._started:
             self.reset(targets)
+        self.calls += 1
+        if self._clearance is not None:
+            # Free-space shortcut: even if all of this tick's joint motion carried capsule points straight at
+            # each other, the arms would still be farther apart than the margin plus the trigger band, where the
+            # QP's answer is the request itself. So pass the targets through and keep a (lower) clearance bound.
+            motion = self.REACH_M * sum(float(np.abs(t - q).sum()) for t, q in zip(targets, self._q))
+            if self._clearance - motion > self.min_distance + self.TRIGGER_M:
+                self._set_model(targets)
+                self._clearance -= motion
+                self._kinematics_stale = True
+                self.active = False
+                return [t.copy() for t in targets]
+        if self._kinematics_stale:
+            self.robot.update_kinematics()
+            self._kinematics_stale = False
         for names, q in zip(self.joints, targets):
             for name, value in zip(names, q):
                 self.task.set_joint(name, float(value))
         self.solver.solve(True)
+        self.solves += 1
         self.robot.update_kinematics()
         out = [np.array([self.robot.get_joint(n) for n in names]) for names in self.joints]
-        self.active = any(float(np.max(np.abs(o - np.asarray(t)))) > 1e-3 for o, t in zip(out, targets))
+        self._q = [o.copy() for o in out]
+        # Measuring the clearance costs as much as the QP. Near contact (the last measure was inside the band
+        # where the shortcut cannot apply) measure only every CHECK_EVERY solves; until then, keep solving.
+        self._solves_since_check += 1
+        if self._last_measured > self.min_distance + 2 * self.TRIGGER_M or self._solves_since_check >= self.CHECK_EVERY:
+            self._clearance = self._last_measured = min(x.min_distance for x in self.robot.distances())
+            self._solves_since_check = 0
+        else:
+            self._clearance = None
+        self.active = any(float(np.max(np.abs(o - t))) > 1e-3 for o, t in zip(out, targets))
         return out
 
     def min_distance_at(self, qs: Optional[Sequence[np.ndarray]] = None) -> float:
         """Smallest capsule distance (m) over the checked pairs, at `qs` or at the filter's current state."""
-        if qs is not None:
-            saved = [[self.robot.get_joint(n) for n in names] for names in self.joints]
-            self.reset(qs)
+        saved = [q.copy() for q in self._q] if self._q else None
+        self.reset(qs if qs is not None else self._q)
         d = min(x.min_distance for x in self.robot.distances())
-        if qs is not None:
+        if saved is not None:
             self.reset(saved)
         return float(d)
 

@@ -12,6 +12,10 @@ from typing import Callable, Optional
 
 logger = logging.getLogger("factr.safety")
 
+# Guards that limit normal operation (a fast hand, a hard push, arms close together): logged at INFO so a long
+# session is not a wall of warnings; every other guard is a fault and logged as a WARNING.
+LIMIT_GUARDS = frozenset({"velocity_clamp", "torque_saturated", "joint_limit", "collision_filter"})
+
 
 @dataclass(frozen=True)
 class Trip:
@@ -31,7 +35,8 @@ class TripLog:
     def trip(self, t: float, arm: str, guard: str, detail: str) -> Trip:
         event = Trip(t, arm, guard, detail)
         self.trips.append(event)
-        logger.warning("safety %s [%s] at t=%.3fs: %s", guard, arm, t, detail)
+        level = logging.INFO if guard in LIMIT_GUARDS else logging.WARNING
+        logger.log(level, "safety %s [%s] at t=%.3fs: %s", guard, arm, t, detail)
         if self._on_trip is not None:
             self._on_trip(event)
         return event
@@ -53,6 +58,18 @@ class TripLog:
 
     def guards(self) -> set[str]:
         return {t.guard for t in self.trips}
+
+    def grouped(self) -> list[dict]:
+        """One row per (arm, guard): how often it tripped, ticks active, the first time and reason."""
+        rows: dict[tuple[str, str], dict] = {}
+        for trip in self.trips:
+            row = rows.setdefault((trip.arm, trip.guard), {"arm": trip.arm, "guard": trip.guard, "count": 0,
+                                                           "first_t": trip.t, "detail": trip.detail})
+            row["count"] += 1
+        for key, row in rows.items():
+            row["active_ticks"] = self.active_ticks.get(key, 0)
+            row["fault"] = row["guard"] not in LIMIT_GUARDS
+        return list(rows.values())
 
     def summary(self) -> dict:
         return {

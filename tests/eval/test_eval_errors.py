@@ -2,10 +2,12 @@
 a checkpoint trained for another task, and the eval section's own validation."""
 
 import textwrap
+from pathlib import Path
 
 import pytest
 
 from factr_api.cli.app import main
+from factr_api.errors import ConfigError
 
 pytest.importorskip("factr_mujoco")
 
@@ -15,8 +17,6 @@ seed: 0
 output_dir: {out}
 task:
   type: pivot
-  objects:
-    nothing: []
 arms:
   - name: arm
     follower: {{type: mujoco, arm: panda}}
@@ -50,12 +50,30 @@ def test_checkpoint_folder_is_named_as_such(tmp_path, capsys):
     assert code == 2 and "is a folder" in err
 
 
-def test_empty_object_set(tmp_path, capsys):
+def test_empty_object_set_in_the_config(tmp_path, capsys):
+    path = write(tmp_path, tmp_path / "policy.pt", sets="[train, nothing]")
+    Path(path).write_text(Path(path).read_text().replace("type: pivot", "type: pivot\n  objects: {nothing: []}"))
+    code, err = run_cli(["eval", path], capsys)
+    assert code == 2 and "objects.nothing" in err
+
+
+def test_empty_object_set_from_the_task(tmp_path):
+    """A task whose set is empty at run time (not only one rejected by its config) is refused by eval."""
+    from factr_api.cli.common import load
+    from factr_api.runtime.build import build_rig
+    from factr_api.runtime.evaluate import object_variants
+
     ckpt = tmp_path / "policy.pt"
-    ckpt.write_bytes(b"not read: the object sets are checked before the policy loads")
-    code, err = run_cli(["eval", write(tmp_path, ckpt, sets="[train, nothing]")], capsys)
-    assert code == 2
-    assert "eval.object_sets.1" in err and "'nothing'" in err and "empty" in err
+    ckpt.write_bytes(b"x")
+    job, reg = load(write(tmp_path, ckpt, sets="[train, test]"))
+    rig = build_rig(job, reg, with_leaders=False)
+    try:
+        rig.task.sets["test"] = []
+        with pytest.raises(ConfigError, match="object set 'test' of task 'pivot' is empty") as err:
+            object_variants(rig.task, job)
+        assert err.value.path == "eval.object_sets.1"
+    finally:
+        rig.close()
 
 
 def test_unknown_object_set(tmp_path, capsys):

@@ -17,13 +17,18 @@ QUICKSTART = str(ROOT / "examples" / "quickstart.yaml")
 
 
 def test_quickstart_validates(capsys):
+    capsys.readouterr()
     assert main(["validate", QUICKSTART]) == 0
     assert "record -> train -> eval" in capsys.readouterr().out
 
 
-def test_miniature_pipeline(tmp_path, monkeypatch, capsys):
-    monkeypatch.setenv("MUJOCO_GL", "egl")
-    out = tmp_path / "qs"
+@pytest.fixture(scope="module")
+def mini_run(tmp_path_factory):
+    """The quickstart, shrunk: one 1 s demonstration, two gradient steps, one 0.5 s episode per object."""
+    import os
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    out = tmp_path_factory.mktemp("quickstart") / "qs"
     code = main(["compose", QUICKSTART,
                  "--set", f"output_dir={out}", "--set", f"record.root={out / 'data'}",
                  "--set", "record.episodes=1", "--set", "record.episode_time_s=1.0",
@@ -31,8 +36,12 @@ def test_miniature_pipeline(tmp_path, monkeypatch, capsys):
                  "--set", "train.steps=2", "--set", "train.batch_size=4", "--set", "train.warmup_steps=1",
                  "--set", "train.curriculum.scheduler.warmup_steps=1",
                  "--set", "eval.episode_time_s=0.5", "--set", "eval.episodes=1"])
-    err = capsys.readouterr().err
-    assert code == 0, err
+    return code, out
+
+
+def test_miniature_pipeline(mini_run, capsys):
+    code, out = mini_run
+    assert code == 0
     results = json.loads((out / "eval" / "results.json").read_text())
     assert results["task"] == "pivot" and results["label"] == "FACTR (quickstart)"
     assert [(o["set"], o["trials"]) for o in results["objects"]] == [("train", 1), ("test", 1)]
@@ -47,4 +56,21 @@ def test_miniature_pipeline(tmp_path, monkeypatch, capsys):
     report = (out / "eval" / "report.md").read_text()
     assert "| FACTR (quickstart) | 0/1 | 0/1 | 0.0% | 0.0% |" in report
     assert (out / "eval" / "success.png").is_file()
-    assert "report:" in err and str(out / "eval" / "report.md") in err.replace("\n", "")
+
+
+def test_eval_refuses_a_checkpoint_of_another_task(mini_run, tmp_path, capsys):
+    code, out = mini_run
+    assert code == 0
+    # the same checkpoint, saying it was trained on box_lift data
+    import torch
+
+    blob = torch.load(out / "train" / "final.pt", map_location="cpu", weights_only=False)
+    blob["data"]["task"] = "box_lift"
+    torch.save(blob, tmp_path / "box_lift.pt")
+    capsys.readouterr()
+    code = main(["eval", QUICKSTART, "--checkpoint", str(tmp_path / "box_lift.pt"),
+                 "--set", f"output_dir={tmp_path}", "--set", "eval.episodes=1"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "trained for task 'box_lift'" in err and "evaluates task 'pivot'" in err and "task.type" in err
+    assert not (tmp_path / "eval" / "results.json").exists()

@@ -55,3 +55,24 @@ def test_sim_record_and_teleop_with_the_real_leader_and_follower(tmp_path):
     assert main(["teleop", str(cfg), "--set", "teleop.duration_s=0.5"]) == 0
     teleop = json.loads((tmp_path / "run" / "teleop_session.json").read_text())
     assert teleop["telemetry"]["ticks"] == 250 and teleop["modes"] == {"arm": "streaming"}
+
+
+def test_record_sim_example_bimanual_contract(tmp_path):
+    """examples/record_sim.yaml with the documented overrides: bimanual box_lift, sim leaders, placo filter."""
+    from pathlib import Path
+
+    example = Path(__file__).parents[2] / "examples" / "record_sim.yaml"
+    root = tmp_path / "ds"
+    assert main(["compose", str(example), "--set", "record.episodes=1", "--set", f"record.root={root}",
+                 "--set", "record.episode_time_s=0.4", "--set", "record.keep_only_success=false",
+                 "--set", "teleop.live=false", "--set", f"output_dir={tmp_path / 'run'}",
+                 "--set", "cameras.0.width=48", "--set", "cameras.0.height=48"]) == 0
+    ds = DatasetReader(root)
+    assert ds.num_episodes == 1 and ds.episodes[0]["length"] == 12
+    assert ds.features["observation.state"]["shape"] == [14] and ds.features["action"]["shape"] == [16]
+    assert ds.features["action"]["names"][-2:] == ["left.gripper", "right.gripper"]
+    assert ds.features["observation.gripper"]["shape"] == [2]
+    assert ds.episode(0)["observation.images.front"].shape == (12, 48, 48, 3)
+    session = json.loads((tmp_path / "run" / "record_session.json").read_text())
+    assert session["telemetry"]["stages_ms"]["collision"]["mean"] > 0  # the placo filter ran every tick
+    assert session["modes"] == {"left": "streaming", "right": "streaming"}

@@ -81,3 +81,31 @@ def test_filtered_followers_stop_short_of_each_other(tmp_path):
 def test_the_same_motion_unfiltered_collides(tmp_path):
     distances, _, _ = _swing_into_each_other(tmp_path, filtered=False)
     assert distances.min() < -0.05  # the hands end up inside each other
+
+
+def test_free_space_shortcut_is_exact_and_skips_the_qp_only_when_provably_clear():
+    from factr_api.safety.collision import BimanualCollisionFilter
+
+    f = BimanualCollisionFilter([[0, 0.35, 0, 0], [0, -0.35, 0, 0]], min_distance=0.03, dt=0.002)
+    f.reset([HOME, HOME])
+    # Small motions near home, arms far apart: targets pass unchanged, most ticks without a QP.
+    for i in range(200):
+        ql, qr = HOME.copy(), HOME.copy()
+        ql[0], qr[0] = 0.2 * np.sin(i / 50), -0.2 * np.sin(i / 50)
+        out = f([ql, qr])
+        np.testing.assert_allclose(out[0], ql, atol=2e-3)
+        np.testing.assert_allclose(out[1], qr, atol=2e-3)
+    assert f.solves < f.calls / 2
+    # The swing into each other: every tick near the other arm is solved, and the margin holds.
+    solves_before, outs = f.solves, []
+    for i in range(1500):
+        a = min(1.0, i / 1000)
+        ql, qr = HOME.copy(), HOME.copy()
+        ql[0], qr[0] = -1.0 * a, 1.0 * a
+        ql[1] = qr[1] = -0.785 + 0.785 * a
+        ql[3] = qr[3] = -2.356 + 0.356 * a
+        outs.append(f([ql, qr]))
+    swing_solves = f.solves - solves_before
+    assert 300 < swing_solves < 1500  # far apart at first (shortcut), then solved every tick near contact
+    worst = min(f.min_distance_at(out) for out in outs[::10])
+    assert worst >= 0.03 - 1e-3

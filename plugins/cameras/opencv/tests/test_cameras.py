@@ -162,3 +162,23 @@ def test_config_errors():
         OpencvCameraConfig(stereo_eye="middle")
     with pytest.raises(pydantic.ValidationError):
         OpencvCameraConfig(name="Front Cam")
+
+
+def test_realsense_without_a_device_is_a_clear_error():
+    try:
+        import pyrealsense2  # noqa: F401
+    except ImportError as exc:  # e.g. libusb-1.0 missing: the camera says how to fix that instead
+        from factr_opencv_camera.realsense_camera import import_rs
+
+        with pytest.raises(DeviceError, match="pyrealsense2"):
+            import_rs()
+        pytest.skip(f"pyrealsense2 not importable here: {exc}")
+    from factr_opencv_camera.config import RealsenseCameraConfig
+    from factr_opencv_camera.realsense_camera import RealsenseCamera
+
+    import pyrealsense2 as rs
+
+    if len(rs.context().query_devices()):
+        pytest.skip("a RealSense is connected to this machine")
+    with pytest.raises(DeviceError, match="no RealSense device is connected"):
+        RealsenseCamera(RealsenseCameraConfig(name="wrist")).connect()

@@ -3,7 +3,7 @@
 It runs in a spawned process of its own because pylibfranka's blocking calls hold the GIL: in a thread they
 would stall the teleop loop, and the teleop loop's Python work would jitter the 1 kHz loop into reflexes.
 
-Messages to the parent, one JSON line each on an inherited pipe: ``["ready", info]``, ``["recovered", text]``,
+Messages to the parent, one JSON line each on an inherited pipe: ``["connecting", ""]``, ``["ready", info]``, ``["recovered", text]``,
 ``["error", category, text]``, ``["stopped", ""]``. Every exit path ends the motion: libfranka stops the arm
 when a motion ends or its packets stop, and the robot then holds with its brakes engaged or internal
 controller active — never drifting.
@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 import time
 
@@ -25,6 +26,11 @@ from factr_franka.rate_limiter import MotionState, TargetInterpolator, limit_rat
 from factr_franka.shared_state import SharedBlock
 
 NOMINAL_DT = 0.001
+_terminate = {"requested": False}  # set by SIGTERM: end the motion cleanly instead of dying mid-packet
+
+
+def _on_sigterm(signum, frame) -> None:
+    _terminate["requested"] = True
 
 
 def main(config: dict, block: SharedBlock, send, parent_pid: int) -> None:
@@ -34,11 +40,19 @@ def main(config: dict, block: SharedBlock, send, parent_pid: int) -> None:
         import pylibfranka as fr
 
         rt = fr.RealtimeConfig.kEnforce if config["realtime"] == "enforce" else fr.RealtimeConfig.kIgnore
+        send(["connecting", ""])  # from here on, waiting is the robot's doing (connect_timeout_s)
         robot = fr.Robot(config["robot_ip"], rt)
         state = robot.read_once()
         problem = errors.mode_problem(str(state.robot_mode))
         if problem is not None:
             raise errors.RobotNotReady(*problem)
+        if str(state.robot_mode).endswith("Reflex"):  # left over from an earlier session's error
+            if not config["auto_recover"]:
+                raise errors.RobotNotReady(errors.REFLEX, (
+                    "the robot is still in reflex mode from an earlier error. Fix: clear the cause, then run "
+                    "error recovery in Desk, or set 'auto_recover: true' to let factr do it"))
+            robot.automatic_error_recovery()
+            state = robot.read_once()
         c = config["collision"]
         robot.set_collision_behavior(c["lower_torque"], c["upper_torque"], c["lower_force"], c["upper_force"])
         if config["control_mode"] == "position":
@@ -65,7 +79,8 @@ def _run_with_recovery(fr, robot, config, block, send, parent_pid) -> None:
     recoveries = 0
     while True:
         try:
-            _control(fr, robot, config, block, parent_pid)
+            # After a recovery the pre-reflex target is not resumed: only a new command moves the arm again.
+            _control(fr, robot, config, block, parent_pid, resume_target=recoveries == 0)
             return
         except fr.ControlException as exc:
             if not config["auto_recover"] or recoveries >= config["max_recoveries"]:
@@ -76,8 +91,9 @@ def _run_with_recovery(fr, robot, config, block, send, parent_pid) -> None:
             robot.automatic_error_recovery()
 
 
-def _control(fr, robot, config, block: SharedBlock, parent_pid: int) -> None:
-    """One motion: start control, track targets until asked to stop, then end the motion cleanly."""
+def _control(fr, robot, config, block: SharedBlock, parent_pid: int, resume_target: bool) -> None:
+    """One motion: start control, track targets until asked to stop, then end the motion cleanly.
+    `resume_target`: a target commanded while the motion was starting is tracked (else only newer ones)."""
     limits = MODELS[config["model"]].scaled(
         config["velocity_scale"], config["acceleration_scale"], config["jerk_scale"]
     )
@@ -90,19 +106,19 @@ def _control(fr, robot, config, block: SharedBlock, parent_pid: int) -> None:
         active = robot.start_joint_position_control(fr.ControllerMode.JointImpedance)
     state, period = active.readOnce()
     now = time.monotonic()
-    # Start from where the arm is; a target commanded before (or before a recovery) is not jumped to: the
-    # next command() continues from here through the rate limiter.
+    # Start from where the arm is; the reference reaches any target through the rate limiter, never by a jump.
     ref = MotionState.at_rest(np.asarray(state.q_d if not torque_mode else state.q))
     interp = TargetInterpolator(ref.q, now)
-    seen_target = block.get("target_seq")
+    seen_target = 0.0 if resume_target else block.get("target_seq")
     seen_hold = block.get("hold_seq")
     ticks = 0
+    stopping_since = None  # tick at which a stop was requested; the reference brakes before the motion ends
     while True:
         ticks += 1
         now = time.monotonic()
         shared = block.read("parent_gen", "target_q", "target_seq", "hold_seq", "stop", tries=3)
         stop = False
-        if shared is not None:  # else the parent is mid-write: keep last tick's target
+        if shared is not None and stopping_since is None:  # None: the parent is mid-write; keep last target
             stop = shared["stop"][0] > 0
             if shared["hold_seq"][0] != seen_hold:
                 seen_hold, seen_target = shared["hold_seq"][0], shared["target_seq"][0]
@@ -110,8 +126,13 @@ def _control(fr, robot, config, block: SharedBlock, parent_pid: int) -> None:
             elif shared["target_seq"][0] != seen_target:
                 seen_target = shared["target_seq"][0]
                 interp.push(shared["target_q"], now)
+        if _terminate["requested"]:
+            stop = True
         if ticks % 100 == 0 and os.getppid() != parent_pid:
             stop = True  # the parent died: nobody is commanding this arm any more
+        if stop and stopping_since is None:
+            stopping_since = ticks
+            interp.reset(ref.q, now)
         dt = period.to_sec() or NOMINAL_DT
         ref = limit_rate(limits, interp.sample(now), ref, dt, interp.velocity(now))
         q, dq = np.asarray(state.q), np.asarray(state.dq)
@@ -122,7 +143,9 @@ def _control(fr, robot, config, block: SharedBlock, parent_pid: int) -> None:
         else:
             tau = np.zeros(7)
             command = fr.JointPositions(ref.q.tolist())
-        if stop:
+        # End the motion only once the reference is at rest (a moving position stream may not just stop), or
+        # after a second of braking at most.
+        if stopping_since is not None and (np.abs(ref.dq).max() < 1e-3 or ticks - stopping_since > 1000):
             command.motion_finished = True
             active.writeOnce(command)
             return
@@ -149,6 +172,7 @@ def _entry() -> None:
         out.write(json.dumps(message) + "\n")
         out.flush()
 
+    signal.signal(signal.SIGTERM, _on_sigterm)
     block = SharedBlock.attach(path)
     try:
         main(config, block, send, parent_pid)

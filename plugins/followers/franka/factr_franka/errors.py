@@ -37,6 +37,8 @@ def describe(exc: BaseException, robot_ip: str) -> tuple[str, str]:
     where = f"Franka at {robot_ip}"
     if isinstance(exc, RobotNotReady):
         return exc.category, f"{where}: {text}"
+    if isinstance(exc, ImportError):
+        return OTHER, f"cannot talk to the {where}: {text}. Fix: pip install pylibfranka==0.21.3"
     if "Incompatible library version" in text:
         found = re.search(r"server version:\s*(\d+).*library version:\s*(\d+)", text)
         versions = f" (robot speaks FCI protocol {found.group(1)}, pylibfranka speaks {found.group(2)})" if found else ""

@@ -24,6 +24,9 @@ from factr_franka.limits import MODELS
 from factr_franka.shared_state import SharedBlock
 
 
+STARTUP_S = 30.0  # for the control process to start and import pylibfranka, on a loaded machine
+
+
 class FrankaFollower(Follower):
     type_name = "franka"
     Config = FrankaConfig
@@ -35,7 +38,6 @@ class FrankaFollower(Follower):
         self.has_gripper = config.gripper is not None
         self._block: Optional[SharedBlock] = None
         self._proc = None
-        self._conn = None
         self._fault: Optional[DeviceError] = None
         self._gripper = None
         self.events: list[str] = []  # recoveries and other notices from the control process
@@ -87,13 +89,16 @@ class FrankaFollower(Follower):
             raise
 
     def _await_ready(self) -> None:
-        # Process start-up (interpreter + pylibfranka import) is not the robot's fault: allow for it on top.
-        deadline = time.monotonic() + self.config.connect_timeout_s + 20.0
+        # Two clocks: process start-up (interpreter + pylibfranka import) is not the robot's fault and gets
+        # STARTUP_S; from the child's "connecting" on, the robot has connect_timeout_s to answer.
+        deadline = time.monotonic() + STARTUP_S
         while time.monotonic() < deadline:
             for msg in self._proc.messages(timeout=0.05):
-                if msg[0] == "ready":
+                if msg[0] == "connecting":
+                    deadline = time.monotonic() + self.config.connect_timeout_s
+                elif msg[0] == "ready":
                     return
-                if msg[0] == "error":
+                elif msg[0] == "error":
                     raise DeviceError(msg[2])
             if not self._proc.alive() and self._proc.finished_talking:
                 raise DeviceError(

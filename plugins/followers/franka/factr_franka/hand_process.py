@@ -29,10 +29,10 @@ def _read_first_line(fd: int) -> tuple[bytes, bytes, bytes]:
 
 
 def main(config: dict, send, parent_pid: int, commands: "_Commands") -> None:
-    import pylibfranka as fr
-
     hand = config["gripper"]
     try:
+        import pylibfranka as fr
+
         gripper = fr.Gripper(config["robot_ip"])
         if hand["homing"]:
             gripper.homing()

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -46,11 +48,33 @@ class SimServer:
         if line.strip() != "READY":
             self.stop()
             pytest.fail("franky-sim server did not start: " + "".join(output)[-2000:])
+        self.commands: list[dict] = []
+        self._reader = threading.Thread(target=self._collect, name="franky-sim-output", daemon=True)
+        self._reader.start()
+
+    def _collect(self) -> None:
+        for line in self.proc.stdout:
+            line = line.strip()
+            if line.startswith("{"):
+                self.commands.append(json.loads(line))
+
+    def received(self, command: str, timeout_s: float = 5.0) -> list[dict]:
+        """The configuration commands of one kind the robot received so far (waits briefly for the first)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            found = [c for c in self.commands if c["command"] == command]
+            if found:
+                return found
+            time.sleep(0.02)
+        return []
 
     def stop(self) -> None:
         if self.proc.poll() is None:
             self.proc.kill()
         self.proc.wait(timeout=10)
+        reader = getattr(self, "_reader", None)
+        if reader is not None:
+            reader.join(timeout=5)  # ends at EOF of the dead server's stdout
         if self.proc.stdout:
             self.proc.stdout.close()
 

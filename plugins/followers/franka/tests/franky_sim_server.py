@@ -1,13 +1,14 @@
 """Run a franky-sim robot server (the real FCI wire protocol over TCP/UDP) on 127.0.0.1 for the tests.
 
 It runs in its own process because pylibfranka's blocking calls hold the GIL: a server thread in the test
-process would never get to answer. Prints ``READY`` once it accepts connections.
+process would never get to answer. Prints ``READY`` once it accepts connections, then one JSON line per configuration command it receives
+(collision thresholds, joint impedance), so tests can check what reached the robot over the wire.
 
 Fault options emulate what a real robot reports, on the same protocol:
   --library-version N   behave like a robot whose firmware speaks protocol version N: a client speaking another
                         version gets the handshake status "incompatible library version" (a version mismatch)
   --reflex-after-ticks N  once a motion has run N ticks, abort it the way a real robot does on a collision
-                        reflex (robot mode Reflex, joint_reflex in last_motion_errors, the Move command answered
+                        reflex (robot mode Reflex, joint_reflex as the reflex reason, the Move command answered
                         "reflex aborted"), once; automatic error recovery then clears it
   --robot-mode MODE     report this robot mode while idle (``other``: brakes locked / not in FCI mode;
                         ``user_stopped``: the external activation device is pressed)
@@ -34,6 +35,7 @@ def main() -> None:
     from franky_sim.franka_robot_protocol import RobotMode
     from franky_sim.mujoco_simulator import MujocoSimulator
 
+    _report_configuration_commands()
     if args.library_version is not None:
         _refuse_other_versions(args.library_version)
     if args.robot_mode != "normal":
@@ -58,6 +60,29 @@ def main() -> None:
                 pass
 
 
+def _report_configuration_commands() -> None:
+    import json
+
+    from franky_sim import franka_robot_protocol as proto
+
+    collision = proto.SetCollisionBehaviorCommand.handle
+    impedance = proto.SetJointImpedanceCommand.handle
+
+    def on_collision(self, server):
+        print(json.dumps({"command": "collision", "lower_torque": self.lower_torque_thresholds_nominal,
+                          "upper_torque": self.upper_torque_thresholds_nominal,
+                          "lower_force": self.lower_force_thresholds_nominal,
+                          "upper_force": self.upper_force_thresholds_nominal}), flush=True)
+        return collision(self, server)
+
+    def on_impedance(self, server):
+        print(json.dumps({"command": "joint_impedance", "K_theta": self.K_theta}), flush=True)
+        return impedance(self, server)
+
+    proto.SetCollisionBehaviorCommand.handle = on_collision
+    proto.SetJointImpedanceCommand.handle = on_impedance
+
+
 JOINT_REFLEX = 6  # index of joint_reflex in libfranka's error array
 
 
@@ -74,9 +99,9 @@ def _reflex_once_after(ticks: int) -> None:
     def robot_state(self):
         s = base_state.fget(self)
         if state["in_reflex"]:
-            errors = [False] * len(s.last_motion_errors)
-            errors[JOINT_REFLEX] = True
-            s = s.replace(robot_mode=RobotMode.kReflex, last_motion_errors=tuple(errors))
+            reasons = [False] * len(s.reflex_reason)  # on the wire, libfranka's last_motion_errors
+            reasons[JOINT_REFLEX] = True
+            s = s.replace(robot_mode=RobotMode.kReflex, reflex_reason=tuple(reasons))
         return s
 
     def send_state_with_reflex(self):

@@ -58,3 +58,8 @@ def test_robot_modes():
     assert errors.mode_problem("RobotMode.UserStopped")[0] == errors.USER_STOPPED
     assert errors.mode_problem("RobotMode.Idle") is None
     assert errors.mode_problem("RobotMode.Move") is None
+
+
+def test_missing_pylibfranka_says_what_to_install():
+    category, text = errors.describe(ModuleNotFoundError("No module named 'pylibfranka'"), IP)
+    assert "pip install pylibfranka==0.21.3" in text

@@ -13,9 +13,9 @@ from factr_api.errors import DeviceError
 
 from factr_api.testing.conformance import FollowerConformance
 
-HOST = "127.0.0.1"  # loopback only, as in conftest.py
 
-from conftest_helpers import HOST, make_follower  # noqa: E402
+
+from conftest_helpers import HOST, make_follower, wait_robot_time  # noqa: E402
 
 
 def fr3_gravity_with_hand(q):
@@ -38,6 +38,10 @@ class TestFrankaContract(FollowerConformance):
     def make(self):
         return make_follower()
 
+    def advance(self, device, seconds: float) -> None:
+        """Let `seconds` of robot time pass (1 ms per control tick), however fast franky-sim runs here."""
+        wait_robot_time(device, seconds)
+
 
 def test_reads_state_and_external_torque(shared_sim_server):
     with make_follower() as arm:
@@ -59,16 +63,17 @@ def test_streams_a_trajectory_and_tracks_it(shared_sim_server):
         arm.connect()
         q0 = arm.read().q
         amplitude = np.array([0.3, 0.2, 0.0, 0.2, 0.3, 0.3, 0.3])
-        reached, start = np.zeros(7), time.monotonic()
-        while (elapsed := time.monotonic() - start) < 2.0:  # a 500 Hz leader stream, out and back
+        reached, start = np.zeros(7), arm.control_ticks
+        # a leader stream every ~2 ms, out and back over 2 s of robot time (franky-sim may run slower than
+        # real time on a loaded machine; robot time is what the arm's dynamics see)
+        while (elapsed := (arm.control_ticks - start) * 0.001) < 2.0:
             target = q0 + amplitude * np.sin(np.pi * elapsed / 2.0)
             sent = arm.command(target)
             np.testing.assert_allclose(sent.q, target)
             reached = np.maximum(reached, np.abs(arm.read().q - q0))
             time.sleep(0.002)
-        for _ in range(500):  # then the leader rests at the start
-            arm.command(q0)
-            time.sleep(0.004)
+        arm.command(q0)  # then the leader rests at the start
+        wait_robot_time(arm, 1.0)
         final = arm.read()
         ticks = arm.control_ticks
     assert ticks > 300
@@ -79,29 +84,43 @@ def test_streams_a_trajectory_and_tracks_it(shared_sim_server):
     np.testing.assert_allclose(final.q, q0, atol=0.02)
 
 
+def test_collision_thresholds_reach_the_robot(shared_sim_server):
+    from factr_franka.config import CollisionConfig
+
+    collision = CollisionConfig(lower_torque=[21, 22, 23, 24, 25, 26, 27], upper_torque=[51, 52, 53, 54, 55, 56, 57],
+                                lower_force=[11, 12, 13, 14, 15, 16], upper_force=[61, 62, 63, 64, 65, 66])
+    before = len(shared_sim_server.received("collision", timeout_s=0))
+    with make_follower(collision=collision) as arm:
+        arm.connect()
+        sent = shared_sim_server.received("collision")[before:]
+    assert sent, "no setCollisionBehavior reached the robot"
+    assert sent[-1]["lower_torque"] == collision.lower_torque and sent[-1]["upper_torque"] == collision.upper_torque
+    assert sent[-1]["lower_force"] == collision.lower_force and sent[-1]["upper_force"] == collision.upper_force
+
+
 def test_joint_position_mode_uses_the_internal_impedance(shared_sim_server):
-    with make_follower(control_mode="position") as arm:
+    stiffness = [2900.0, 2800, 2700, 2600, 2500, 2400, 2300]
+    with make_follower(control_mode="position", internal_stiffness=stiffness) as arm:
         arm.connect()
         q0 = arm.read().q
         target = q0 + np.array([0.1, -0.1, 0.0, 0.1, 0.0, 0.1, 0.2])
-        for _ in range(400):
-            arm.command(target)
-            time.sleep(0.005)
+        arm.command(target)
+        wait_robot_time(arm, 1.5)
         np.testing.assert_allclose(arm.read().q, target, atol=0.02)
         np.testing.assert_allclose(arm.commanded_torque, np.zeros(7))  # the robot closes the loop itself
+    assert shared_sim_server.received("joint_impedance")[-1]["K_theta"] == stiffness
 
 
 def test_hold_brakes_to_where_the_reference_is(shared_sim_server):
     with make_follower() as arm:
         arm.connect()
         q0 = arm.read().q
-        for _ in range(50):
-            arm.command(q0 + 1.0)  # far away: the reference ramps toward it
-            time.sleep(0.004)
+        arm.command(q0 + 1.0)  # far away: the reference ramps toward it
+        wait_robot_time(arm, 0.2)
         arm.hold()
-        time.sleep(0.8)
+        wait_robot_time(arm, 0.8)
         held = arm.reference
-        time.sleep(0.4)
+        wait_robot_time(arm, 0.4)
         np.testing.assert_allclose(arm.reference, held, atol=1e-9)  # the reference stopped
         assert np.all(np.abs(held - q0) < 0.9)  # and it stopped well short of the far target
         assert np.abs(arm.read().dq).max() < 0.2
@@ -124,19 +143,19 @@ def test_franka_hand_opens_and_grasps_through_the_follower(shared_sim_server):
         assert arm.has_gripper
         q = arm.read().q
 
-        def settle(x, seconds=4.0):
+        def settle(x, done, seconds=6.0):
             deadline = time.monotonic() + seconds
             state = arm.read()
-            while time.monotonic() < deadline:
+            while time.monotonic() < deadline and not (state.gripper is not None and done(state.gripper)):
                 arm.command(q, gripper=x)
                 time.sleep(0.02)
                 state = arm.read()
             return state
 
-        opened = settle(0.0)
+        opened = settle(0.0, lambda g: g < 0.1)
         assert opened.gripper is not None and opened.gripper < 0.1  # fingers at max width
         assert opened.gripper_current is None  # the Franka Hand has no current sensor
-        closed = settle(1.0)
+        closed = settle(1.0, lambda g: g > 0.9)
         assert closed.gripper > 0.9
-        reopened = settle(0.0)
+        reopened = settle(0.0, lambda g: g < 0.1)
         assert reopened.gripper < 0.1

@@ -10,7 +10,7 @@ import pytest
 
 from factr_api.errors import DeviceError
 
-from conftest_helpers import HOST, make_follower  # noqa: E402
+from conftest_helpers import HOST, franka_helper_processes, make_follower  # noqa: E402
 
 
 def _no_extra_threads(before):
@@ -41,6 +41,7 @@ def test_server_stopping_mid_loop_gives_a_clean_error_and_leaves_nothing_running
     arm.close()
     arm.close()
     assert _no_extra_threads(threads_before) == []
+    assert franka_helper_processes() == []
 
 
 def test_connection_refused_means_fci_disabled():
@@ -63,6 +64,7 @@ def test_silent_robot_is_unreachable_and_the_connect_attempt_is_killed():
             arm.connect()
         assert time.monotonic() - start < 30
         assert not arm.control_process_alive
+        assert franka_helper_processes() == []  # the hung connect attempt was killed, not left behind
     finally:
         listener.close()
 
@@ -96,9 +98,15 @@ def test_reflex_without_auto_recover_stops_with_an_explanation(sim_server):
         for _ in range(3000):
             arm.command(q0)
             time.sleep(0.002)
-    assert "auto_recover" in str(err.value)
+    assert "auto_recover" in str(err.value) and "joint_reflex" in str(err.value)  # libfranka's reason
     assert not arm.control_process_alive
     arm.close()
+    # the robot stays in reflex mode: the next session is refused with the fix, unless it may recover
+    with pytest.raises(DeviceError, match="still in reflex mode"):
+        make_follower().connect()
+    with make_follower(auto_recover=True) as again:
+        again.connect()
+        assert again.read().q.shape == (7,)
 
 
 def test_reflex_with_auto_recover_recovers_and_keeps_tracking(sim_server):

@@ -95,6 +95,7 @@ def _attach_arm(spec, model, index: int, pos, yaw: float) -> None:
     arm_spec = model.build()
     for g in arm_spec.geoms:
         g.contype, g.conaffinity = ARM_CONTYPE, ARM_CONAFFINITY
+    pos = np.asarray(pos, float) - model.mount_back * np.array([np.cos(yaw), np.sin(yaw), 0.0])
     frame = spec.worldbody.add_frame(pos=list(pos), quat=yaw_quat(yaw))
     frame.attach_body(arm_spec.body(model.root_body), prefix, "")
     for j, limit in zip(model.joints, model.torque_limits):

@@ -1,9 +1,11 @@
 """External joint torque from contacts, and the sensor model that makes it look like a real arm's estimate.
 
-`contact_joint_torques` sums, over the active contacts that touch an arm, Jᵀ f: the translational Jacobian of
-the arm body at the contact point times the contact force on that body (plus the rotational part for torsional
-and rolling friction). Joint-limit and other constraints never enter, because only contacts are summed; forces
-between two bodies of the same arm are internal and skipped.
+The torque contacts exert on the joints is Jᵀ f summed over the contacts touching the arm. MuJoCo already holds
+every constraint row's Jacobian and force (`efc_J`, `efc_force`); keeping only the contact rows (joint-limit,
+friction-loss and equality rows are zeroed) and mapping them with one `mj_mulJacTVec` gives exactly that sum,
+for every arm at once. Arms do not collide with themselves or each other in these scenes, so every contact on an
+arm is external. `contact_joint_torques_by_contact` is the same sum written contact by contact (mj_contactForce
+and mj_jac), kept as the readable definition and for scenes where that assumption would not hold.
 """
 
 from __future__ import annotations
@@ -11,7 +13,20 @@ from __future__ import annotations
 import numpy as np
 
 
-def contact_joint_torques(model, data, body_arm: np.ndarray, arm_dofs: list[np.ndarray]) -> list[np.ndarray]:
+def contact_joint_torques(model, data, arm_dofs: list[np.ndarray]) -> list[np.ndarray]:
+    """Per arm, the joint torques (N·m) that contacts exert on it (`arm_dofs[k]`: dof addresses of arm k)."""
+    import mujoco
+
+    if data.ncon == 0 or data.nefc == 0:
+        return [np.zeros(len(d)) for d in arm_dofs]
+    contact_rows = data.efc_type >= int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS)
+    force = np.where(contact_rows, data.efc_force, 0.0)
+    generalized = np.zeros(model.nv)
+    mujoco.mj_mulJacTVec(model, data, generalized, force)
+    return [generalized[d] for d in arm_dofs]
+
+
+def contact_joint_torques_by_contact(model, data, body_arm: np.ndarray, arm_dofs: list[np.ndarray]) -> list[np.ndarray]:
     """Per arm, the joint torques (N·m) that contacts exert on it. `body_arm[b]` is the arm index owning body
     `b` (-1 for none); `arm_dofs[k]` the dof addresses of arm k's joints."""
     import mujoco

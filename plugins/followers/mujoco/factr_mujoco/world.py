@@ -301,7 +301,7 @@ class MujocoWorld(Simulated):
         mujoco.mj_step2(m, d)
         if control:
             # contacts and kinematics in `d` are still those the step's forces were solved for
-            torques = contact_joint_torques(m, d, self._body_arm, self._arm_dofs)
+            torques = contact_joint_torques(m, d, self._arm_dofs)
             for arm, tau in zip(self._arms, torques):
                 arm.tau_contact = tau
                 arm.sensor.update(tau)

@@ -164,3 +164,28 @@ def test_bad_arm_name_and_mismatched_rates_are_config_errors():
     ctx.arm_index = 1
     with pytest.raises(ConfigError, match="arms.1.follower.physics_dt"):
         MujocoFollower.from_config(MujocoFollowerConfig(physics_dt=0.001, control_hz=1000), ctx)
+
+
+def test_joint_limit_forces_are_not_external_torque():
+    f = follower("panda", tau_ext=EXACT)
+    h = f.world.arm(0)
+    q = f.read().q
+    q[3] = f.joint_upper[3] + 0.02  # elbow pushed past its limit: the limit constraint pushes back
+    h.set_q(q)
+    settle(f.world, 0.02)
+    limit = f.world.data.qfrc_constraint[h.dofs]
+    assert abs(limit[3]) > 1.0 and f.world.data.ncon == 0
+    np.testing.assert_array_equal(f.read().tau_ext, np.zeros(7))
+
+
+def test_vectorised_contact_torque_equals_the_per_contact_sum():
+    from factr_mujoco.sensing import contact_joint_torques, contact_joint_torques_by_contact
+
+    f = follower("panda", tau_ext=EXACT)
+    f.command(q_for(f, [0.45, 0.05, -0.01], yaw=0.3), gripper=1.0)
+    settle(f.world, 1.0)
+    w = f.world
+    fast = contact_joint_torques(w.model, w.data, w._arm_dofs)[0]
+    slow = contact_joint_torques_by_contact(w.model, w.data, w._body_arm, w._arm_dofs)[0]
+    assert np.abs(slow).max() > 5.0
+    np.testing.assert_allclose(fast, slow, atol=1e-9)

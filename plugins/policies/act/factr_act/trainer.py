@@ -135,7 +135,10 @@ class Trainer:
         self.step = int(ckpt["step"])
         self.history = list(ckpt.get("history", []))
         rng = ckpt["rng"]
-        torch.set_rng_state(rng["torch"][self.rank] if self.rank < len(rng["torch"]) else rng["torch"][0])
+        mine = min(self.rank, len(rng["torch"]) - 1)
+        torch.set_rng_state(rng["torch"][mine])
+        if self.device.type == "cuda" and rng.get("cuda"):
+            torch.cuda.set_rng_state(rng["cuda"][min(self.rank, len(rng["cuda"]) - 1)], self.device)
 
     def make_loader(self, start_step: int, steps: int):
         sampler = ResumableBatchSampler(len(self.train_set), self.cfg.batch_size, self.seed, start_step,
@@ -225,7 +228,10 @@ class Trainer:
             t1 = time.perf_counter()
             loss, out = self.loss_on(batch, self.step)
             self.backward_step(loss)
-            value = float(loss.detach())
+            value = loss.detach().clone()
+            if self.world > 1:  # the global-batch loss: the mean of the processes' shares (see loss_on)
+                torch.distributed.all_reduce(value)
+            value = float(value) / self.world
             self.history.append(value)
             window["loss"].append(value)
             window["data_s"].append(t1 - t0)
@@ -278,17 +284,19 @@ class Trainer:
 
     def checkpoint_payload(self) -> dict:
         states = [torch.get_rng_state()]
+        cuda = [torch.cuda.get_rng_state(self.device)] if self.device.type == "cuda" else []
         if self.world > 1:
             gathered = [None] * self.world
-            torch.distributed.all_gather_object(gathered, states[0])
-            states = gathered
+            torch.distributed.all_gather_object(gathered, (states[0], cuda[0] if cuda else None))
+            states = [g[0] for g in gathered]
+            cuda = [g[1] for g in gathered] if cuda else []
         return {
             "policy_type": self.pcfg.type, "policy_config": self.pcfg.model_dump(mode="json"),
             "train_config": self.cfg.model_dump(mode="json"), "spec": self.spec.to_dict(),
             "stats": self.normalizer.state_dict(), "model": self.module.state_dict(),
             "optimizer": self.optimizer.state_dict(), "lr_schedule": self.lr_schedule.state_dict(),
             "curriculum": self.scheduler.state_dict() if self.scheduler is not None else None,
-            "step": self.step, "history": list(self.history), "rng": {"torch": states},
+            "step": self.step, "history": list(self.history), "rng": {"torch": states, "cuda": cuda},
             "data": self.data_info, "seed": self.seed, "world": self.world,
         }
 
@@ -319,13 +327,17 @@ def train_job(job, registry, progress=None) -> str:
     if cfg.dataset is None:
         raise ConfigError("train.dataset", "no dataset given and none recorded by this job")
     output = Path(cfg.output) if cfg.output is not None else Path(job.output_dir) / "train"
-    rank, world, device = distributed_context(cfg.device)
-    if device.startswith("cuda") and not torch.cuda.is_available():
+    if cfg.device.startswith("cuda") and not torch.cuda.is_available():
         raise ConfigError("train.device", f"'{cfg.device}' asked for, but torch sees no CUDA device; use cpu")
+    rank, world, device = distributed_context(cfg.device)
     trainer = Trainer(job, registry, Path(cfg.dataset), output, rank, world, progress, device)
     path = trainer.run()
-    if path is None and rank == 0:
+    if world > 1:
+        torch.distributed.barrier()  # rank 0 has written the checkpoint; every process reports its path
+        if rank != 0 and trainer.step >= cfg.steps:
+            path = output / "final.pt"
+    if path is None:
         if cfg.resume is not None and trainer.step >= cfg.steps:
             return str(cfg.resume)  # resumed from a finished run: nothing left to train
         raise FactrError("training finished without writing a checkpoint")
-    return str(path) if path is not None else ""
+    return str(path)

@@ -152,3 +152,14 @@ def test_adaptive_scheduler_is_fed_the_measured_force_attention(registry, tiny_d
     assert trainer.sigma(3) == pytest.approx(0.0)
     assert trainer.scheduler.state_dict() == read_checkpoint(
         tmp_path / "checkpoints" / "step_0000003.pt")["curriculum"]
+
+
+def test_features_the_dataset_lacks_name_the_config_field(registry, tmp_path, make_job, write_dataset):
+    ds = write_dataset(tmp_path / "ds", episodes=2, frames=4)
+    with pytest.raises(ConfigError, match=r"\['wrist'\] are not in the dataset; it has \['front'\]") as err:
+        Trainer(make_job(registry, ds, tmp_path / "o", policy={"cameras": ["wrist"]}), registry, ds, tmp_path / "o")
+    assert err.value.path == "train.policy.cameras"
+    with pytest.raises(ConfigError, match="observation.gripper") as err:
+        Trainer(make_job(registry, ds, tmp_path / "o", policy={"include_gripper_state": True}), registry, ds,
+                tmp_path / "o")
+    assert err.value.path == "train.policy.include_gripper_state"

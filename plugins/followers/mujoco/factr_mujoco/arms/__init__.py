@@ -33,6 +33,9 @@ class ArmModel:
     home: np.ndarray  # rad, hand pointing down above the table
     finger_open: float = 0.04  # m, travel of each finger from closed to open
     finger_force: float = 35.0  # N per finger (70 N grasp)
+    palm_half: float = 0.031  # m, half-thickness of the hand across its flat sides (tool x), what presses a box
+    palm_offset: float = 0.078  # m, from the TCP up (along -tool z) to the middle of those flat sides
+    mount_back: float = 0.0  # m the base stands behind its nominal spot, so the task area suits the arm's reach
 
     @property
     def dof(self) -> int:

@@ -90,4 +90,6 @@ PANDA = ArmModel(
     stiffness=np.array([600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0]),
     damping=np.array([50.0, 50.0, 50.0, 50.0, 30.0, 25.0, 15.0]),
     home=np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]),
+    palm_half=0.0316,  # the hand mesh's extent
+    palm_offset=0.078,
 )

@@ -34,5 +34,9 @@ class CartesianMover:
     def at(self, goal, tol: float = 0.005) -> bool:
         return np.linalg.norm(np.asarray(goal) - self.point) < tol
 
+    def arrived(self, goal, tol: float = 0.005, tcp_tol: float = 0.008) -> bool:
+        """The commanded point is at `goal` and the real TCP has caught up (the arm lags its target)."""
+        return self.at(goal, tol) and np.linalg.norm(self.tcp() - np.asarray(goal)) < tcp_tol
+
     def tcp(self) -> np.ndarray:
         return self.arm.world.data.site_xpos[self.arm.tcp_site].copy()

@@ -62,11 +62,11 @@ class PivotExpert(ScriptedExpert):
         speed = None
         if self.phase == "approach":
             goal = far_face - d * (FINGER_HALF + 0.03) + UP * (half_thick + 0.06)
-            if self.mover.at(goal):
+            if self.mover.arrived(goal, tcp_tol=0.02):
                 self.phase = "descend"
         elif self.phase == "descend":
             goal = far_face - d * (FINGER_HALF + 0.03) + UP * push_height
-            if self.mover.at(goal):
+            if self.mover.arrived(goal):
                 self.phase = "slide"
         elif self.phase == "slide":
             goal = far_face + UP * push_height - d * FINGER_HALF + d * 0.012

@@ -30,7 +30,11 @@ class TimmEncoder(nn.Module, VisionEncoder):
             from factr_act.vision.checkpoint import read_state_dict
 
             state = read_state_dict(config.pretrained)
-            self.model.load_state_dict(state, strict=False)
+            result = self.model.load_state_dict(state, strict=False)
+            if result.missing_keys:
+                raise FactrError(
+                    f"vision.pretrained: {config.pretrained} does not fit timm model '{config.model_name}': "
+                    f"{len(result.missing_keys)} weights missing, e.g. {result.missing_keys[:3]}")
         self._dim = int(self.model.num_features)
         self._prefix = int(getattr(self.model, "num_prefix_tokens", 1))
         if config.freeze:

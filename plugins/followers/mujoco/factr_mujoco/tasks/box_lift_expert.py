@@ -1,0 +1,68 @@
+"""Scripted box_lift expert with privileged state: both hands point down, rotated so the flat sides of the hands
+face the box's sides; they come down beside the box, squeeze it (the commanded points lie `SQUEEZE` inside the
+box, so the joint impedance presses with a steady force), lift it 15 cm and hold."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from factr_api.interfaces import ScriptedExpert
+from factr_mujoco.ik import down_rotation
+from factr_mujoco.tasks.box_lift import half_extents
+from factr_mujoco.tasks.motion import CartesianMover
+
+SQUEEZE = 0.025  # m the commanded hand face lies inside the box face
+LIFT = 0.15  # m
+UP = np.array([0.0, 0.0, 1.0])
+
+
+class BoxLiftExpert(ScriptedExpert):
+    def __init__(self, task):
+        self.task = task
+
+    def reset(self, world) -> None:
+        pos, quat = world.object_pose()
+        yaw = 2 * np.arctan2(quat[3], quat[0])
+        self.normals = []
+        self.movers = []
+        for i in range(world.n_arms):
+            sign = 1.0 if i == 0 else -1.0  # arm 0 (left, +y) takes the +y face
+            n = sign * np.array([-np.sin(yaw), np.cos(yaw), 0.0])  # outward normal of that face
+            self.normals.append(n)
+            # tool x along the face normal: the hand's flat side faces the box
+            self.movers.append(CartesianMover(world, i, down_rotation(yaw + sign * np.pi / 2), speed=0.25))
+        self.start = pos.copy()
+        self.phase = "above"
+        self.t_phase = 0.0
+
+    def _targets(self, world, offset: float, lift: float) -> list[np.ndarray]:
+        hx, hy, hz = half_extents(self.task.variant)
+        out = []
+        for i, (n, mover) in enumerate(zip(self.normals, self.movers)):
+            arm = mover.arm.model
+            centre_z = min(hz, 2 * hz - 0.035)  # press around mid-height, below the top edge
+            tcp_z = max(0.015, centre_z - arm.palm_offset)
+            face = self.start + n * hy
+            out.append(np.array([face[0], face[1], tcp_z + lift]) + n * (arm.palm_half + offset))
+        return out
+
+    def action(self, world, t: float):
+        if self.phase == "above":
+            goals = [g + UP * 0.15 for g in self._targets(world, 0.05, 0.0)]
+        elif self.phase == "beside":
+            goals = self._targets(world, 0.05, 0.0)
+        elif self.phase == "squeeze":
+            goals = self._targets(world, -SQUEEZE, 0.0)
+        else:  # lift and hold
+            goals = self._targets(world, -SQUEEZE, LIFT)
+        speeds = {"above": 0.3, "beside": 0.2, "squeeze": 0.05, "lift": 0.08}
+        qs = [m.step(g, t, speeds[self.phase]) for m, g in zip(self.movers, goals)]
+        if all(m.at(g, 0.003) for m, g in zip(self.movers, goals)) and self.phase != "lift":
+            if self.phase == "squeeze" and t - self.t_phase < 0.3:
+                pass  # let the squeeze force build before lifting
+            else:
+                self.phase = {"above": "beside", "beside": "squeeze", "squeeze": "lift"}[self.phase]
+                self.t_phase = t
+        elif self.phase == "squeeze" and not all(m.at(g, 0.003) for m, g in zip(self.movers, goals)):
+            self.t_phase = t
+        return np.concatenate(qs), np.ones(len(qs))

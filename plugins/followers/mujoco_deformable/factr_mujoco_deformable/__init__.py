@@ -1,0 +1,1 @@
+"""Deformable-object MuJoCo tasks for factr (fruit_pick_place, rolling_dough), built on factr_mujoco."""

@@ -1,0 +1,63 @@
+"""Every shipped experiment file composes into valid jobs for each of its presets (what
+`analysis/run_experiment.py --validate` checks before an hour of training)."""
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("factr_mujoco")
+pytest.importorskip("factr_act")
+
+ROOT = Path(__file__).resolve().parents[2]
+EXPERIMENTS = ["experiment_box_lift", "experiment_pivot", "ablation_curriculum", "appendix_pivot_adanorm_noiseaug"]
+
+
+def _runner():
+    spec = importlib.util.spec_from_file_location("factr_run_experiment", ROOT / "analysis" / "run_experiment.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+runner = _runner()
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+@pytest.mark.parametrize("preset", ["cpu", "gpu"])
+def test_experiment_validates(name, preset, capsys):
+    assert runner.main([str(ROOT / "examples" / f"{name}.yaml"), "--preset", preset, "--validate"]) == 0
+    assert "valid" in capsys.readouterr().err
+
+
+def test_methods_differ_only_where_the_paper_says(tmp_path):
+    from factr_api.cli.common import registry
+
+    exp = runner.Experiment(str(ROOT / "examples" / "experiment_box_lift.yaml"), "cpu", [], str(tmp_path))
+    exp.registry = registry()
+    jobs = {m["label"]: exp.job("train", m) for m in exp.methods}
+    vision, force, factr = jobs["ACT (Vision-Only)"], jobs["ACT (Vision+Force)"], jobs["FACTR"]
+    assert (vision.train.policy.use_force, force.train.policy.use_force, factr.train.policy.use_force) == \
+        (False, True, True)
+    assert vision.train.curriculum.operator is None and force.train.curriculum.operator is None
+    assert factr.train.curriculum.operator.type == "blur" and factr.train.curriculum.operator.space == "latent"
+    assert factr.train.curriculum.scheduler.type == "linear"
+    assert factr.train.curriculum.scheduler.warmup_steps == 100  # the CPU preset's shorter warm-up
+    for job in jobs.values():  # identical hyperparameters and seed
+        assert (job.seed, job.train.steps, job.train.batch_size, job.train.lr) == \
+            (force.seed, force.train.steps, force.train.batch_size, force.train.lr)
+        assert job.train.policy.d_model == force.train.policy.d_model
+
+
+def test_bad_experiment_input(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("base: {}\n")
+    assert runner.main([str(bad), "--validate"]) == 2
+    assert "methods" in capsys.readouterr().err
+    assert runner.main([str(ROOT / "examples" / "experiment_pivot.yaml"), "--preset", "tpu", "--validate"]) == 2
+    assert "no preset 'tpu'" in capsys.readouterr().err
+    assert runner.main([str(ROOT / "examples" / "experiment_pivot.yaml"), "--preset", "cpu",
+                        "--set", "base.train.steps=50", "--validate"]) == 2
+    assert "warm-up of 100 steps" in capsys.readouterr().err
