@@ -6,8 +6,10 @@ Sections:
 - wall_500hz / wall_1khz: sim leader (kinematic) + MuJoCo Panda follower on the *wall clock* at the target rate,
   recording active (threaded recorder, one 96x96 MuJoCo camera, PNG + parquet): period p50/p99, jitter,
   deadline misses, per-stage time, frames recorded.
-- dynamixel_1khz: the real Dynamixel leader code (dynamixel-sdk) on the Protocol 2.0 emulator + MuJoCo follower,
-  wall clock at 1 kHz with recording active.
+- dynamixel_1khz: the real Dynamixel leader code (dynamixel-sdk) on the Protocol 2.0 emulator (its own process,
+  on a pty) + MuJoCo follower, wall clock at 1 kHz with recording active.
+- dynamixel_emulated_lockstep_1khz: the `dynamixel_emulated` leader (real SDK/bus code, emulator stepped with
+  the simulation) + MuJoCo follower at 1 kHz in lockstep, recording inline: ticks per wall second.
 - sim_lockstep: the record_sim example's rig (bimanual box_lift when installed, else single-arm pivot) in
   lockstep: simulated seconds per wall second, recording inline.
 - recording: DatasetWriter frames/s written (two 128x128 cameras + vectors, commit included).
@@ -85,22 +87,83 @@ def wall_loop(rate_hz: float, seconds: float, leader=None, tmp: Path = None) -> 
         session.rig.close()
 
 
+def _serve_emulator(conn) -> None:
+    """Child process: the emulated FACTR servos on a pty, like real servos outside our process and GIL."""
+    from factr_dynamixel.emulator import DynamixelEmulator
+    from factr_dynamixel.testing import factr_specs
+
+    emu = DynamixelEmulator(factr_specs(), realtime=True).start()
+    conn.send(emu.port)
+    conn.recv()  # until the benchmark is done
+    emu.stop()
+
+
 def dynamixel_loop(rate_hz: float, seconds: float, tmp: Path) -> dict:
     try:
-        from factr_dynamixel.testing import emulated_factr_leader  # noqa: F401
-        from factr_dynamixel.emulator import DynamixelEmulator  # noqa: F401
+        from factr_dynamixel.calibrate import calibrate_leader
+        from factr_dynamixel.testing import emulator_config
     except ImportError as exc:
         return {"skipped": f"factr_dynamixel not installed ({exc})"}
-    from factr_dynamixel.testing import emulator_config, calibrate_on, factr_specs
-    from factr_dynamixel.emulator import DynamixelEmulator
+    import multiprocessing as mp
 
-    emu = DynamixelEmulator(factr_specs(), realtime=False).start()
+    parent, child = mp.Pipe()
+    proc = mp.get_context("spawn").Process(target=_serve_emulator, args=(child,), daemon=True)
+    proc.start()
     try:
-        cfg = calibrate_on(emu, str(tmp / "calib"))
+        port = parent.recv()
+
+        class _Emu:  # emulator_config reads only `.port`
+            pass
+
+        emu = _Emu()
+        emu.port = port
+        # 20 ms answer timeout: a loaded machine can deschedule the emulator process for ms, real servos never
+        cfg = emulator_config(emu, str(tmp / "calib"), packet_timeout_ms=20.0)
+        calibrate_leader(cfg)  # the emulated arm starts exactly at the calibration pose
         leader = {"type": "dynamixel", **{k: v for k, v in cfg.model_dump().items() if k != "type"}}
-        return wall_loop(rate_hz, seconds, leader=leader, tmp=tmp)
+        out = wall_loop(rate_hz, seconds, leader=leader, tmp=tmp)
+        out["emulator"] = "separate process (pty)"
+        return out
     finally:
-        emu.stop()
+        parent.send("stop")
+        proc.join(5)
+
+
+def dynamixel_emulated_lockstep(rate_hz: float, seconds: float, tmp: Path) -> dict:
+    """`dynamixel_emulated` (real SDK + bus code, emulator stepped with the sim) + MuJoCo follower, lockstep,
+    recording inline: how many haptic ticks per wall second the whole chain runs at."""
+    from factr_api.runtime.record import open_writer
+    from factr_api.runtime.recorder import LockstepRecorder
+    from factr_api.runtime.setup import make_session
+
+    try:
+        job, reg = _job({
+            "job": "record", "arms": [_arm(leader={"type": "dynamixel_emulated"})],
+            "cameras": [{"type": "mujoco", "name": "front", "width": 96, "height": 96}],
+            "teleop": {"rate_hz": rate_hz, "clock": "sim", "live": False, "safety": {"estop_signal": None}},
+            "record": {"root": str(tmp / "dxl_lockstep"), "episodes": 1, "fps": 30},
+        })
+    except Exception as exc:  # the plugin is optional
+        return {"skipped": f"{type(exc).__name__}: {exc}"}
+    session = make_session(job, reg)
+    writer = open_writer(job, session.rig)
+    recorder = LockstepRecorder(writer, session.rig, 30)
+    session.observers.append(recorder)
+    try:
+        session.connect()
+        session.start()
+        recorder.begin(session.now())
+        start = time.perf_counter()
+        session.run(seconds)
+        wall = time.perf_counter() - start
+        recorder.end(keep=True)
+        tel = session.telemetry.summary()
+        return {"rate_hz": rate_hz, "sim_seconds": seconds, "wall_seconds": wall, "realtime_factor": seconds / wall,
+                "ticks_per_s": tel["ticks"] / wall, "frames_recorded": recorder.frames_written,
+                "stages_ms": {k: round(v["mean"], 4) for k, v in tel["stages_ms"].items()}}
+    finally:
+        session.shutdown()
+        session.rig.close()
 
 
 def sim_lockstep(seconds: float, tmp: Path) -> dict:
@@ -200,6 +263,7 @@ def main(argv=None) -> int:
         "wall_500hz": lambda tmp: wall_loop(500, args.seconds, tmp=tmp),
         "wall_1khz": lambda tmp: wall_loop(1000, args.seconds, tmp=tmp),
         "dynamixel_1khz": lambda tmp: dynamixel_loop(1000, args.seconds, tmp),
+        "dynamixel_emulated_lockstep_1khz": lambda tmp: dynamixel_emulated_lockstep(1000, args.seconds, tmp),
         "sim_lockstep": lambda tmp: sim_lockstep(args.seconds, tmp),
         "recording": lambda tmp: recording_throughput(150, tmp),
         "bimanual_filter": lambda tmp: bimanual_filter(1500),

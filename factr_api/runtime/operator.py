@@ -32,12 +32,16 @@ class ExpertOperator:
         self.dofs = [arm.follower.dof for arm in rig.arms]
         self.period = None if rate_hz is None else 1.0 / rate_hz
         self._next_t = None
+        self._reset_done = False
 
     def reset(self) -> None:
         self.expert.reset(self.world)
         self._next_t = None
+        self._reset_done = True
 
     def __call__(self, t: float) -> None:
+        if not self._reset_done:  # a session started without an episode reset: the expert starts from here
+            self.reset()
         if self.period is not None:
             if self._next_t is not None and t + 1e-9 < self._next_t:
                 return  # the leaders keep the last hand target (sample and hold)

@@ -64,6 +64,12 @@ def replay(job, registry, dataset, episode: int, feature: str = "action.sent", c
                                 np.zeros(f.dof), 0.0, trips)
             sup.start(clock.now(), f.read().q)
             sups.append(sup)
+        collision = None
+        if len(rig.arms) == 2 and job.teleop.collision.enabled:  # replayed arms keep apart as teleoperated ones
+            from factr_api.safety.collision import BimanualCollisionFilter
+
+            collision = BimanualCollisionFilter.for_rig(rig, job.teleop.collision, dt)
+            collision.reset([s.target for s in sups])
         actions = data[feature].astype(float)
         frame_t = np.arange(len(actions)) / ds.fps
         t0 = clock.now()
@@ -74,8 +80,13 @@ def replay(job, registry, dataset, episode: int, feature: str = "action.sent", c
         while clock.now() - t0 < frame_t[-1] + 0.5 and not estop.triggered:
             t = clock.now()
             row = np.array([np.interp(t - t0, frame_t, actions[:, k]) for k in range(actions.shape[1])])
-            for arm, sup, (cols, grip) in zip(rig.arms, sups, layout):
-                target = sup.follower_target(t, LeaderState(t=t, q=row[cols], dq=np.zeros(len(cols))))
+            targets = [sup.follower_target(t, LeaderState(t=t, q=row[cols], dq=np.zeros(len(cols))))
+                       for sup, (cols, _) in zip(sups, layout)]
+            if collision is not None and all(x is not None for x in targets):
+                targets = collision(targets)
+                for sup, target in zip(sups, targets):
+                    sup.target = target.copy()
+            for arm, target, (cols, grip) in zip(rig.arms, targets, layout):
                 if target is not None:
                     g = float(row[grip]) if grip is not None and arm.follower.has_gripper else None
                     arm.follower.command(target, g, t=t)

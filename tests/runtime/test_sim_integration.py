@@ -57,7 +57,7 @@ def test_sim_record_and_teleop_with_the_real_leader_and_follower(tmp_path):
     assert teleop["telemetry"]["ticks"] == 250 and teleop["modes"] == {"arm": "streaming"}
 
 
-def test_record_sim_example_bimanual_contract(tmp_path):
+def test_record_sim_example_bimanual_contract(tmp_path, capsys):
     """examples/record_sim.yaml with the documented overrides: bimanual box_lift, sim leaders, placo filter."""
     from pathlib import Path
 
@@ -76,3 +76,40 @@ def test_record_sim_example_bimanual_contract(tmp_path):
     session = json.loads((tmp_path / "run" / "record_session.json").read_text())
     assert session["telemetry"]["stages_ms"]["collision"]["mean"] > 0  # the placo filter ran every tick
     assert session["modes"] == {"left": "streaming", "right": "streaming"}
+    # Replaying the episode through the same safety path retraces the recorded follower states.
+    capsys.readouterr()
+    assert main(["replay", str(root), str(example), "--episode", "0", "--set", "cameras.0.width=48",
+                 "--set", "cameras.0.height=48"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["frames"] == 12 and result["max_state_error_rad"] < 0.02
+
+
+def test_emulated_dynamixel_leader_ends_torque_free_on_the_bus(tmp_path):
+    """The Dynamixel leader's real code path (SDK, Protocol 2.0 packets to the emulator) in the lockstep session:
+    torque goes on for streaming, and the e-stop path writes Torque Enable = 0 to every servo."""
+    dxl_testing = pytest.importorskip("factr_dynamixel.testing")
+    from factr_api.config import load_job
+    from factr_api.plugins import make_plugin_manager
+    from factr_api.runtime.setup import make_session
+
+    cfg = tmp_path / "dxl.yaml"
+    cfg.write_text(CONFIG.format(out=tmp_path / "run", root=tmp_path / "ds").replace(
+        "leader: {type: sim, mode: dynamic}", "leader: {type: dynamixel_emulated}"))
+    registry = make_plugin_manager().registry
+    job = load_job(cfg, registry, ["teleop.safety.estop_signal=null"])
+    session = make_session(job, registry)
+    leader = session.rig.arms[0].leader
+    try:
+        session.connect()
+        session.start()
+        assert session.run(0.3) == "duration"
+        assert dxl_testing.torque_enable_writes(leader.emulator, 1)
+        before = len(dxl_testing.torque_enable_writes(leader.emulator, 0))
+        session.estop.trigger("test e-stop")
+        assert session.run(1.0) == "estop"
+        assert len(dxl_testing.torque_enable_writes(leader.emulator, 0)) > before
+        assert session.supervisors[0].mode == "estopped"
+    finally:
+        session.shutdown()
+        session.rig.close()
+        session.estop.uninstall()

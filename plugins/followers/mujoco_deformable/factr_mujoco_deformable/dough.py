@@ -134,8 +134,15 @@ class RollingDoughTask(SimTask):
         return self._success and not self.smashed
 
     def perturb(self, world, rng: np.random.Generator) -> None:
-        """Knock the dough away: a fresh seeded spot, and the rolling count starts over."""
-        self.place(world, rng, self.variant)
+        """Knock the dough away from under the hand: lying 8-12 cm (seeded) in front of or behind where it was,
+        and the rolling count starts over."""
+        pos, _ = world.object_pose()
+        side = 1.0 if rng.uniform() < 0.5 else -1.0
+        x = float(np.clip(pos[0] + side * rng.uniform(0.08, 0.12), 0.33, 0.65))
+        if abs(x - pos[0]) < 0.08:  # clipped at the reach limit: go the other way
+            x = pos[0] - side * rng.uniform(0.08, 0.12)
+        y = self.config.dough_y + rng.uniform(-0.03, 0.03)
+        world.set_object_pose([x, y, self.variant.size[0] + 0.001], lying_quat(np.deg2rad(rng.uniform(-10, 10))))
         self.roll_time = 0.0
         self._last_roll_t = None
         self._success = False

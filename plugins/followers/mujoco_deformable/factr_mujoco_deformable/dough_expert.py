@@ -4,7 +4,8 @@ Hand pointing down, fingers closed. It comes down on the top of the dough, then 
 the dough's axis (a sine of `STROKE` m amplitude at `RATE_HZ`): friction at the fingertips turns the dough,
 which rolls along the table under the hand. The pressing depth is regulated on the measured contact force
 (privileged state: the flex contact force), so it presses with about `PRESS_N` whatever the dough's thickness
-and softness — enough to keep the fingertips from slipping, far from smashing it.
+and softness — enough to keep the fingertips from slipping, far from smashing it. If the dough leaves the hand (the perturbation hook knocks it away), it lifts off and
+starts over where the dough now lies.
 """
 
 from __future__ import annotations
@@ -50,7 +51,13 @@ class DoughExpert(ScriptedExpert):
         r = self.task.variant.size[0]
         top = 2 * r
         speed = None
-        if self.phase == "approach":
+        if self.phase == "roll" and np.linalg.norm((pos - self.centre)[:2]) > STROKE + 0.03:
+            self.phase = "rise"  # it is no longer under the hand (knocked away): lift off and start over
+        if self.phase == "rise":
+            goal = np.array([self.mover.point[0], self.mover.point[1], top + ABOVE])
+            if self.mover.at(goal):
+                self.phase = "approach"
+        elif self.phase == "approach":
             goal = np.array([pos[0], pos[1], top + ABOVE])
             if self.mover.at(goal, 0.005):
                 self.phase = "descend"

@@ -4,7 +4,8 @@ Hand pointing down, fingers across the fruit's narrow side. It descends around t
 then closes to a finger target `SQUEEZE` inside the fruit's surface: the gripper's position loop then presses
 with at most (its stiffness x SQUEEZE) and, however soft the fruit, cannot push its skin in further than SQUEEZE
 — below every shipped variant's damage limit. It lifts, carries the fruit over the bowl, lowers it in, opens
-and backs away upwards.
+and backs away upwards. If the fruit leaves the hand on the way (the perturbation hook knocks it away), it
+opens, rises and starts over from the fruit's new place.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ SQUEEZE = 0.004  # m, finger target inside the fruit's surface
 CARRY_Z = 0.16  # m, TCP height while carrying
 CLOSE_S = 0.6  # s to close the fingers
 OPEN_S = 0.5  # s to let go
+LOST = 0.04  # m between the TCP and the fruit's centre: the fruit is no longer in the hand
 
 
 def grasp_yaw_and_half_width(world) -> tuple[float, float]:
@@ -59,7 +61,17 @@ class FruitExpert(ScriptedExpert):
         bowl = self.task.bowl_centre
         hz = soft_body.half_extents(self.task.variant)[2]
         speed = None
-        if self.phase == "approach":
+        tcp = world.data.site_xpos[world.arm(0).tcp_site]
+        if self.phase in ("lift", "carry", "lower") and np.linalg.norm(pos - tcp) > LOST:
+            self.grip = 0.0  # it is no longer in the hand (knocked away): open, rise and start over
+            self._go("rise", t)
+        if self.phase == "rise":
+            goal = np.array([self.mover.point[0], self.mover.point[1], CARRY_Z])
+            if self.mover.at(goal):
+                self.yaw, self.half_width = grasp_yaw_and_half_width(world)
+                self.mover.rotation = down_rotation(self.yaw)
+                self._go("approach", t)
+        elif self.phase == "approach":
             goal = np.array([pos[0], pos[1], pos[2] + 0.1])
             if self.mover.at(goal, 0.01):
                 self._go("descend", t)

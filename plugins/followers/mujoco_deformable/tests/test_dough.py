@@ -64,9 +64,13 @@ def test_expert_rolling_counts_and_a_long_pause_restarts_the_count():
 def test_smashing_the_dough_fails_for_good():
     task, world = dough(roll_s=1.0)
     task.reset(world, np.random.default_rng(0), task.default_variant())
-    press_on_top(task, world, 0.0)
-    world.arm(0).controller.target = press_on_top(task, world, 0.03)  # hand driven 3 cm into the dough
-    run(task, world, 1.0)
+    from factr_mujoco.ik import ArmIK, down_rotation
+
+    q = press_on_top(task, world, -0.002)  # just above it
+    pos, _ = world.object_pose()
+    deep = [pos[0], pos[1], 2 * task.variant.size[0] - 0.03]
+    world.arm(0).controller.target = ArmIK(world, 0).solve(q, deep, down_rotation(0.0), iters=300)
+    run(task, world, 1.0)  # the hand is driven 3 cm into the dough
     assert task.peak_compression > task.damage_limit() and task.smashed
     hold_tcp_at(world, [0.3, 0.0, 0.3])
     run(task, world, 0.3)
@@ -136,7 +140,7 @@ def test_yaml_dough_variant_is_simulated_and_bad_ones_rejected():
     with pytest.raises(pydantic.ValidationError, match=r"objects.x.0.size .*at most 0.05"):
         RollingDoughConfig(objects={"x": [{"name": "log", "shape": "cylinder", "size": [0.08, 0.05]}]})
     with pytest.raises(pydantic.ValidationError, match=r"off the table"):
-        RollingDoughConfig(dough_y=0.6, dough_x=0.3, objects={"x": [{"name": "d", "shape": "cylinder",
+        RollingDoughConfig(dough_x=-0.35, objects={"x": [{"name": "d", "shape": "cylinder",
                                                                       "size": [0.03, 0.12]}]})
     with pytest.raises(pydantic.ValidationError, match=r"dough_x/dough_y"):
         RollingDoughConfig(dough_x=1.0)
@@ -149,3 +153,18 @@ def test_expert_rolls_each_train_dough_for_8_seconds(name):
     variant = next(v for v in task.object_set("train") if v.name == name)
     r = run_expert_episode(world, task, 0, variant)
     assert r.success and task.roll_time >= 8.0 - 1e-6 and not task.smashed
+
+
+def test_perturbation_restarts_the_count_and_the_expert_rolls_it_again():
+    task, world = dough(roll_s=1.5)
+    knocked = {}
+
+    def perturb_once(world, t):
+        if t >= 3.3 and not knocked:  # rolling under the hand
+            knocked["roll_time"] = task.roll_time
+            task.perturb(world, np.random.default_rng(5))
+            knocked["after"] = task.roll_time
+
+    r = run_expert_episode(world, task, 0, task.default_variant(), max_duration_s=12.0, on_tick=perturb_once)
+    assert knocked["roll_time"] > 0.5 and knocked["after"] == 0.0
+    assert r.success and r.duration_s > 5.0

@@ -138,3 +138,17 @@ def test_expert_puts_the_train_fruit_in_the_bowl_undamaged():
         r = run_expert_episode(world, task, seed, task.default_variant())
         results.append(r.success and not task.damaged and task.peak_grasp_force > 0.5)
     assert all(results)
+
+
+def test_expert_recovers_when_the_fruit_is_knocked_out_of_the_hand():
+    task, world = fruit()
+    knocked = {}
+
+    def perturb_once(world, t):
+        if t >= 3.2 and not knocked:  # lifted, on the way to the bowl
+            knocked["from"] = world.object_pose()[0].copy()
+            task.perturb(world, np.random.default_rng(7))
+
+    r = run_expert_episode(world, task, 0, task.default_variant(), max_duration_s=20.0, on_tick=perturb_once)
+    assert knocked["from"][2] > 0.05  # it was in the air, in the hand
+    assert r.success and r.duration_s > 7.0 and not task.damaged

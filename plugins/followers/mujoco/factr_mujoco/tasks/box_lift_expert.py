@@ -47,16 +47,20 @@ class BoxLiftExpert(ScriptedExpert):
         return out
 
     def action(self, world, t: float):
+        pushes = [None] * len(self.movers)
         if self.phase == "above":
             goals = [g + UP * 0.15 for g in self._targets(world, 0.05, 0.0)]
         elif self.phase == "beside":
             goals = self._targets(world, 0.05, 0.0)
-        elif self.phase == "squeeze":
-            goals = self._targets(world, -SQUEEZE, 0.0)
+        elif self.phase == "squeeze":  # the hands close in on the faces, then press into them
+            goals = self._targets(world, 0.0, 0.0)
+            pushes = [-n * SQUEEZE for n in self.normals]
         else:  # lift and hold
-            goals = self._targets(world, -SQUEEZE, LIFT)
+            goals = self._targets(world, 0.0, LIFT)
+            pushes = [-n * SQUEEZE for n in self.normals]
         speeds = {"above": 0.3, "beside": 0.2, "squeeze": 0.05, "lift": 0.08}
-        qs = [m.step(g, t, speeds[self.phase]) for m, g in zip(self.movers, goals)]
+        free = [world.contact_force_between("object", m.arm) < 0.5 for m in self.movers]
+        qs = [m.step(g, t, speeds[self.phase], p, c) for m, g, p, c in zip(self.movers, goals, pushes, free)]
         if all(m.at(g, 0.003) for m, g in zip(self.movers, goals)) and self.phase != "lift":
             if self.phase == "squeeze" and t - self.t_phase < 0.3:
                 pass  # let the squeeze force build before lifting

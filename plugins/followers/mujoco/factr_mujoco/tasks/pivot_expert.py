@@ -20,6 +20,9 @@ FINGER_HALF = 0.011  # m, from the TCP axis to the finger's pushing face
 UP = np.array([0.0, 0.0, 1.0])
 PIVOT_RATE = np.radians(40.0)  # rad/s of commanded rotation
 LEAD = np.radians(15.0)
+SLIDE_FORCE = 4.0  # N of finger push while sliding the object to the wall
+PIVOT_FORCE = 15.0  # N while pivoting
+DEPTH_GAIN = 0.002  # m per N·s
 LADDER_END = 92.0  # deg: a little past upright, so it ends leaning on the wall
 
 
@@ -40,6 +43,7 @@ class PivotExpert(ScriptedExpert):
         self.phi = 0.0
         self.t_last = None
         self.t_end = None
+        self.depth = 0.012
 
     def _measure(self, world):
         pos, _ = world.object_pose()
@@ -59,7 +63,7 @@ class PivotExpert(ScriptedExpert):
         _, normal = _frame(theta, d)
         far_face = pos + half_len * axis
         push_height = 0.3 * half_thick  # above the object's mid-plane, on the end face
-        speed = None
+        speed, push = None, None
         if self.phase == "approach":
             goal = far_face - d * (FINGER_HALF + 0.03) + UP * (half_thick + 0.06)
             if self.mover.arrived(goal, tcp_tol=0.02):
@@ -69,7 +73,9 @@ class PivotExpert(ScriptedExpert):
             if self.mover.arrived(goal):
                 self.phase = "slide"
         elif self.phase == "slide":
-            goal = far_face + UP * push_height - d * FINGER_HALF + d * 0.012
+            self._regulate_push(world, SLIDE_FORCE, dt)
+            goal = far_face + UP * push_height - d * FINGER_HALF
+            push = d * self.depth
             near_end = pos - half_len * axis
             if np.dot(near_end, d) > np.dot(self._wall_point(), d) - 0.004:
                 self.phase = "pivot"
@@ -83,7 +89,9 @@ class PivotExpert(ScriptedExpert):
             a, n = _frame(self.phi, d)
             near_bottom = self.corner - d * 2 * half_thick * np.sin(self.phi)
             contact = near_bottom + 2 * half_len * a + (half_thick + push_height) * n
-            goal = contact + a * FINGER_HALF - a * 0.012
+            self._regulate_push(world, PIVOT_FORCE, dt)
+            goal = contact + a * FINGER_HALF
+            push = -a * self.depth
             if self.phi >= np.radians(LADDER_END) - 1e-9 and self.t_end is None:
                 self.t_end = t
             if self.task.tilt_deg(world) < 2.0 or (self.t_end is not None and t - self.t_end > 0.5):
@@ -97,8 +105,15 @@ class PivotExpert(ScriptedExpert):
             speed = 0.15
         else:  # then up and away
             goal = self.retreat_from - d * 0.1 + UP * 0.1
-        q = self.mover.step(goal, t, speed)
+        free = world.contact_force_between("object", world.arm(0)) < 0.5
+        q = self.mover.step(goal, t, speed, push, correct=free)
         return q, np.array([1.0])
+
+    def _regulate_push(self, world, force: float, dt: float) -> None:
+        """How far inside the face to command the finger: integral control on the contact force, so the push
+        is the same whether the arm is commanded directly or through a compliant leader with force feedback."""
+        measured = world.contact_force_between("object", world.arm(0))
+        self.depth = float(np.clip(self.depth + DEPTH_GAIN * (force - measured) * dt, 0.004, 0.06))
 
     def _wall_point(self) -> np.ndarray:
         return np.array([self.task.wall_x, 0.0, 0.0])
