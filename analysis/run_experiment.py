@@ -300,6 +300,10 @@ def main(argv=None) -> int:
     ap.add_argument("--validate", action="store_true", help="compose and validate every job, then stop")
     args = ap.parse_args(argv)
     os.environ.setdefault("MUJOCO_GL", "egl")
+    # One intra-op thread: on a small, shared CPU box torch's default thread pool oversubscribes the cores and
+    # a training step ran ~6x slower (measured: 3.3 s vs 0.35 s per step on 2 loaded cores). Set
+    # OMP_NUM_THREADS yourself to override (e.g. on a GPU host with many cores).
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
     from rich.console import Console
 
     from factr_api.errors import FactrError

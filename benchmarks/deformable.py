@@ -28,12 +28,15 @@ def _task(name):
             "rolling_dough": lambda: RollingDoughTask(RollingDoughConfig())}[name]()
 
 
+ARM = "panda"
+
+
 def _world(task):
     from factr_mujoco.configs import MujocoFollowerConfig
     from factr_mujoco.world import MujocoWorld
 
     world = MujocoWorld(task=task)
-    world.add_arm(0, MujocoFollowerConfig())
+    world.add_arm(0, MujocoFollowerConfig(arm=ARM))
     return world
 
 
@@ -100,10 +103,13 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--sets", nargs="+", default=["train"])
     ap.add_argument("--tasks", nargs="+", default=["fruit_pick_place", "rolling_dough"])
+    ap.add_argument("--arm", default="panda", choices=["panda", "iiwa14"])
     args = ap.parse_args()
+    global ARM
+    ARM = args.arm
     import mujoco
 
-    result = {"benchmark": "deformable", "mujoco": mujoco.__version__, "cpu_count": os.cpu_count(),
+    result = {"benchmark": "deformable", "arm": ARM, "mujoco": mujoco.__version__, "cpu_count": os.cpu_count(),
               "load_avg_start": os.getloadavg()}
     for name in args.tasks:
         result[name] = {"physics": physics_speed(name), "expert": expert_episodes(name, args.sets, args.episodes)}

@@ -58,7 +58,7 @@ def controller_tick(ticks: int) -> dict:
 
 def against_sim(seconds: float) -> dict:
     sys.path.insert(0, str(ROOT / "plugins/followers/franka/tests"))
-    from conftest_helpers import make_follower
+    from franka_test_helpers import make_follower
 
     server = subprocess.Popen([sys.executable, str(ROOT / "plugins/followers/franka/tests/franky_sim_server.py")],
                               stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)

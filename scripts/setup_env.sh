@@ -6,13 +6,16 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="${FACTR_VENV:-$ROOT/.venv}"
 PY="${PYTHON:-$(command -v python3.11 || command -v python3)}"
 
-# Offscreen rendering needs EGL (Mesa's software renderer on machines without a GPU).
-if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1'; then
+# System libraries: EGL (Mesa's software renderer) for offscreen MuJoCo cameras, libusb for RealSense cameras.
+missing=()
+ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1' || missing+=(libegl1 libgl1-mesa-dri libgles2)
+ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0' || missing+=(libusb-1.0-0)
+if [ ${#missing[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-    echo "[setup] installing EGL/Mesa for offscreen rendering"
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libegl1 libgl1-mesa-dri libgles2 >/dev/null
+    echo "[setup] installing system packages: ${missing[*]}"
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
   else
-    echo "[setup] warning: libEGL not found; MuJoCo cameras need it (apt-get install libegl1 libgl1-mesa-dri)" >&2
+    echo "[setup] warning: missing system packages ${missing[*]} (apt-get install them for cameras)" >&2
   fi
 fi
 
@@ -30,8 +33,11 @@ fi
 echo "[setup] installing torch==2.13.0 (CPU) first"
 "${PIP[@]}" install "torch==2.13.0"
 echo "[setup] installing factr and ${#DISTS[@]} distributions (editable)"
-args=()
-for d in "${DISTS[@]}"; do args+=(-e "$ROOT/$d"); done
-"${PIP[@]}" install -c "$ROOT/constraints.txt" "${args[@]}" "pytest>=8" "hypothesis>=6"
+# The core with its extras; each plugin with its `test` extra (what its own tests need, e.g. franky-sim).
+args=(-e "$ROOT[bimanual,test]")
+for d in "${DISTS[@]:1}"; do
+  if grep -q '^test *=' "$ROOT/$d/pyproject.toml"; then args+=(-e "$ROOT/$d[test]"); else args+=(-e "$ROOT/$d"); fi
+done
+"${PIP[@]}" install -c "$ROOT/constraints.txt" "${args[@]}"
 echo "$stamp" > "$stamp_file"
 echo "[setup] done: $VENV"

@@ -35,6 +35,7 @@ arms:
         upper_force: [40, 40, 40, 50, 50, 50]
       auto_recover: false          # a reflex stops the session; set true to recover and go on
       realtime: enforce            # needs a PREEMPT_RT kernel
+      load: {mass: 0.45, com: [0.0, 0.0, 0.06]}   # gripper + mount: weigh yours; the robot compensates it
       gripper:
         type: dynamixel            # OpenManipulator-X gripper on its own U2D2
         port: /dev/ttyUSB1

@@ -66,7 +66,7 @@ class ScriptedExpertPolicy(Policy):
 
     def act(self, observation):
         if self._world is None:
-            raise FactrError("ScriptedExpertPolicy.act before bind(world, task)")
+            raise RuntimeError("ScriptedExpertPolicy.act before bind(world, task)")
         q, grip = self._expert.action(self._world, float(observation["t"]))
         q = np.asarray(q, dtype=float).reshape(-1)
         if grip is None:

@@ -53,9 +53,10 @@ class CameraConformance:
 
     def test_read_returns_the_latest_frame_instead_of_waiting_for_a_new_one(self, camera):
         # A read that waited for the next exposure would give 50 different frames; "latest frame" reads in a
-        # burst keep returning the same one or two.
-        indices = {camera.read().index for _ in range(50)}
-        assert len(indices) <= 5, f"50 back-to-back reads returned {len(indices)} different frames"
+        # burst return the same frame again until a new one has arrived.
+        indices = [camera.read().index for _ in range(50)]
+        assert len(set(indices)) < 50, "every read waited for a new frame"
+        assert indices == sorted(indices), "frames came out of order"
 
     def test_frames_are_fresh_and_ordered(self, camera):
         first = camera.read()

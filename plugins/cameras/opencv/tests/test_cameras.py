@@ -149,7 +149,6 @@ def test_stale_camera_is_reported():
     cfg = SyntheticCameraConfig(name="front", width=8, height=8, fps=0.5, stale_after_s=0.2)
     with SyntheticCamera(cfg) as cam:
         cam.connect()
-        cam.read()
         time.sleep(0.5)  # the next frame is 2 s away: the newest one is now older than stale_after_s
         with pytest.raises(DeviceError, match="stopped delivering frames"):
             cam.read()

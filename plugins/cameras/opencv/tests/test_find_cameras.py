@@ -55,3 +55,9 @@ def test_missing_plugin_is_explained(capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "factr_opencv_camera.discovery", None)  # as if not installed
     assert main(["find-cameras"]) == 2
     assert "pip install factr-opencv-camera" in capsys.readouterr().err
+
+
+def test_missing_opencv_is_explained(capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "cv2", None)  # as if opencv-python-headless were not installed
+    assert main(["find-cameras"]) == 2
+    assert "pip install opencv-python-headless" in capsys.readouterr().err

@@ -69,6 +69,16 @@ class DynamixelGripperConfig(FactrModel):
     rate_hz: float = Field(100.0, gt=0, le=500, description="gripper bus polling rate")
 
 
+class LoadConfig(FactrModel):
+    """What is mounted on the flange, when Desk does not already know it (e.g. a Dynamixel gripper instead of
+    the Franka Hand). The robot compensates its weight, so `tau_ext` reports only what the world exerts."""
+
+    mass: float = Field(ge=0, le=3.0, description="kg (the Panda's payload is 3 kg)")
+    com: list[float] = Field([0.0, 0.0, 0.0], min_length=3, max_length=3, description="centre of mass in the flange frame, m")
+    inertia: list[float] = Field([1e-3, 0, 0, 0, 1e-3, 0, 0, 0, 1e-3], min_length=9, max_length=9,
+                                 description="inertia about the centre of mass, kg·m², 3x3 column-major")
+
+
 GripperConfig = Annotated[Union[FrankaHandConfig, DynamixelGripperConfig], Field(discriminator="type")]
 
 
@@ -102,6 +112,7 @@ class FrankaConfig(PluginConfig):
     connect_timeout_s: float = Field(10.0, gt=0, description="how long the robot may take to answer")
     watchdog_s: float = Field(0.5, gt=0, description="control loop silent this long = connection lost")
     gripper: Optional[GripperConfig] = Field(None, description="franka_hand, dynamixel, or none")
+    load: Optional[LoadConfig] = Field(None, description="flange load to compensate (set_load); none: Desk's")
 
     per_joint_fields = ("stiffness", "damping", "internal_stiffness")
 

@@ -57,6 +57,9 @@ def main(config: dict, block: SharedBlock, send, parent_pid: int) -> None:
         robot.set_collision_behavior(c["lower_torque"], c["upper_torque"], c["lower_force"], c["upper_force"])
         if config["control_mode"] == "position":
             robot.set_joint_impedance(config["internal_stiffness"])
+        if config.get("load") is not None:
+            load = config["load"]
+            robot.set_load(load["mass"], load["com"], load["inertia"])
         _publish(block, state, np.zeros(7), np.asarray(state.q), ticks=0)
         send(["ready", {"q": list(state.q), "mode": str(state.robot_mode)}])
         _run_with_recovery(fr, robot, config, block, send, parent_pid)
@@ -77,23 +80,25 @@ def main(config: dict, block: SharedBlock, send, parent_pid: int) -> None:
 
 def _run_with_recovery(fr, robot, config, block, send, parent_pid) -> None:
     recoveries = 0
+    seen_target = 0.0  # the first motion tracks whatever was commanded while it started
     while True:
         try:
-            # After a recovery the pre-reflex target is not resumed: only a new command moves the arm again.
-            _control(fr, robot, config, block, parent_pid, resume_target=recoveries == 0)
+            _control(fr, robot, config, block, parent_pid, seen_target)
             return
         except fr.ControlException as exc:
             if not config["auto_recover"] or recoveries >= config["max_recoveries"]:
                 raise
             recoveries += 1
+            # The target that was being tracked when the reflex hit is not resumed; commands from now on are.
+            seen_target = block.get("target_seq")
             block.write("child_gen", recoveries=recoveries)
             send(["recovered", f"reflex '{exc}', automatic error recovery {recoveries}"])
             robot.automatic_error_recovery()
 
 
-def _control(fr, robot, config, block: SharedBlock, parent_pid: int, resume_target: bool) -> None:
+def _control(fr, robot, config, block: SharedBlock, parent_pid: int, seen_target: float) -> None:
     """One motion: start control, track targets until asked to stop, then end the motion cleanly.
-    `resume_target`: a target commanded while the motion was starting is tracked (else only newer ones)."""
+    Targets numbered above `seen_target` are tracked, including one commanded while the motion started."""
     limits = MODELS[config["model"]].scaled(
         config["velocity_scale"], config["acceleration_scale"], config["jerk_scale"]
     )
@@ -109,7 +114,6 @@ def _control(fr, robot, config, block: SharedBlock, parent_pid: int, resume_targ
     # Start from where the arm is; the reference reaches any target through the rate limiter, never by a jump.
     ref = MotionState.at_rest(np.asarray(state.q_d if not torque_mode else state.q))
     interp = TargetInterpolator(ref.q, now)
-    seen_target = 0.0 if resume_target else block.get("target_seq")
     seen_hold = block.get("hold_seq")
     ticks = 0
     stopping_since = None  # tick at which a stop was requested; the reference brakes before the motion ends

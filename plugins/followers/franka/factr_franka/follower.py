@@ -79,6 +79,8 @@ class FrankaFollower(Follower):
         )
         try:
             self._await_ready()
+            # Both processes have it mapped now: remove the name, so even a crash leaves nothing in /dev/shm.
+            self._block.unlink()
             if self.config.gripper is not None:
                 from factr_franka.gripper import make_gripper
 

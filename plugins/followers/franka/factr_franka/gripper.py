@@ -192,10 +192,12 @@ class DynamixelGripper:
             self._thread.join(timeout=2.0)
             self._thread = None
         if self._bus is not None:
-            # Limp fingers on exit: a gripper holding on with nobody in control can pinch.
-            try:
-                self._bus.write(self.config.servo_id, self._ct.TORQUE_ENABLE, 1, 0) if hasattr(self, "_ct") else None
-            except Exception:
-                self._bus.torque_off_everywhere()
+            # Limp fingers on exit: a gripper holding on with nobody in control can pinch. An answered write
+            # first (we know it arrived); if the servo no longer answers, the broadcast that needs no answer.
+            if self._bus.is_open:
+                try:
+                    self._bus.write(self.config.servo_id, self._ct.TORQUE_ENABLE, 1, 0)
+                except Exception:
+                    self._bus.torque_off_everywhere()
             self._bus.close()
             self._bus = None

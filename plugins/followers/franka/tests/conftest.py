@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))  # for conftest_helpers under --import-mode=importlib
+sys.path.insert(0, str(Path(__file__).parent))  # for franka_test_helpers under --import-mode=importlib
 
 HOST = "127.0.0.1"  # loopback only: the tests never talk to any other address
 SERVER = Path(__file__).with_name("franky_sim_server.py")

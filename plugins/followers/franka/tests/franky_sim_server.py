@@ -2,7 +2,7 @@
 
 It runs in its own process because pylibfranka's blocking calls hold the GIL: a server thread in the test
 process would never get to answer. Prints ``READY`` once it accepts connections, then one JSON line per configuration command it receives
-(collision thresholds, joint impedance), so tests can check what reached the robot over the wire.
+(collision thresholds, joint impedance, load), so tests can check what reached the robot over the wire.
 
 Fault options emulate what a real robot reports, on the same protocol:
   --library-version N   behave like a robot whose firmware speaks protocol version N: a client speaking another
@@ -79,6 +79,14 @@ def _report_configuration_commands() -> None:
         print(json.dumps({"command": "joint_impedance", "K_theta": self.K_theta}), flush=True)
         return impedance(self, server)
 
+    load = proto.SetLoadCommand.handle
+
+    def on_load(self, server):
+        print(json.dumps({"command": "load", "mass": self.m_load, "com": list(self.F_x_Cload),
+                          "inertia": list(self.I_load)}), flush=True)
+        return load(self, server)
+
+    proto.SetLoadCommand.handle = on_load
     proto.SetCollisionBehaviorCommand.handle = on_collision
     proto.SetJointImpedanceCommand.handle = on_impedance
 

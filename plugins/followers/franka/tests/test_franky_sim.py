@@ -9,13 +9,16 @@ import time
 import numpy as np
 import pytest
 
+pytest.importorskip("pylibfranka")
+pytest.importorskip("franky_sim")  # the simulated robot (pip install franky-sim)
+
 from factr_api.errors import DeviceError
 
 from factr_api.testing.conformance import FollowerConformance
 
 
 
-from conftest_helpers import HOST, make_follower, wait_robot_time  # noqa: E402
+from franka_test_helpers import HOST, make_follower, wait_robot_time  # noqa: E402
 
 
 def fr3_gravity_with_hand(q):
@@ -96,6 +99,19 @@ def test_collision_thresholds_reach_the_robot(shared_sim_server):
     assert sent, "no setCollisionBehavior reached the robot"
     assert sent[-1]["lower_torque"] == collision.lower_torque and sent[-1]["upper_torque"] == collision.upper_torque
     assert sent[-1]["lower_force"] == collision.lower_force and sent[-1]["upper_force"] == collision.upper_force
+
+
+def test_flange_load_reaches_the_robot(shared_sim_server):
+    from factr_franka.config import LoadConfig
+
+    load = LoadConfig(mass=0.45, com=[0.0, 0.01, 0.06], inertia=[2e-3, 0, 0, 0, 2e-3, 0, 0, 0, 1e-3])
+    with make_follower(load=load) as arm:
+        arm.connect()
+        sent = shared_sim_server.received("load")
+    assert sent and sent[-1]["mass"] == 0.45
+    assert sent[-1]["com"] == load.com and sent[-1]["inertia"] == load.inertia
+    with make_follower(load=LoadConfig(mass=0.0)) as arm:  # leave the shared robot as the next test expects
+        arm.connect()
 
 
 def test_joint_position_mode_uses_the_internal_impedance(shared_sim_server):

@@ -1,6 +1,7 @@
 """Faults against franky-sim: each test starts (or withholds) its own simulated robot on 127.0.0.1 and checks
 the follower fails with the right DeviceError, with nothing left running."""
 
+import glob
 import socket
 import threading
 import time
@@ -8,9 +9,12 @@ import time
 import numpy as np
 import pytest
 
+pytest.importorskip("pylibfranka")
+pytest.importorskip("franky_sim")  # the simulated robot (pip install franky-sim)
+
 from factr_api.errors import DeviceError
 
-from conftest_helpers import HOST, franka_helper_processes, make_follower  # noqa: E402
+from franka_test_helpers import HOST, franka_helper_processes, make_follower, wait_robot_time  # noqa: E402
 
 
 def _no_extra_threads(before):
@@ -42,6 +46,7 @@ def test_server_stopping_mid_loop_gives_a_clean_error_and_leaves_nothing_running
     arm.close()
     assert _no_extra_threads(threads_before) == []
     assert franka_helper_processes() == []
+    assert not glob.glob("/dev/shm/factr-franka-*")  # no shared-memory file left behind
 
 
 def test_connection_refused_means_fci_disabled():
@@ -121,9 +126,8 @@ def test_reflex_with_auto_recover_recovers_and_keeps_tracking(sim_server):
         assert arm.events and "automatic error recovery 1" in arm.events[0]
         ticks = arm.control_ticks
         target = q0 + np.array([0.05, 0, 0, 0.05, 0, 0, 0])
-        for _ in range(400):
-            arm.command(target)
-            time.sleep(0.004)
+        arm.command(target)
+        wait_robot_time(arm, 1.0)
         assert arm.control_ticks > 50 and arm.control_ticks != ticks  # a new motion runs
         np.testing.assert_allclose(arm.read().q, target, atol=0.02)
         assert arm.control_process_alive

@@ -5,6 +5,9 @@ through the runtime's safety supervisor, with a synthetic camera in the rig."""
 import numpy as np
 import pytest
 
+pytest.importorskip("pylibfranka")
+pytest.importorskip("franky_sim")  # the simulated robot (pip install franky-sim)
+
 pytest.importorskip("factr_dynamixel")
 pytest.importorskip("factr_opencv_camera")
 
@@ -25,7 +28,8 @@ def test_dynamixel_leader_drives_the_franka_follower(sim_server, tmp_path):
     sim_server()
     emu = DynamixelEmulator(factr_specs(), realtime=True).start()
     try:
-        leader_cfg = calibrate_on(emu, str(tmp_path))
+        # generous watchdogs: this checks the path, not timing on a loaded CI machine
+        leader_cfg = calibrate_on(emu, str(tmp_path), watchdog_ms=1000)
         # the operator holds the leader a little away from where the follower is
         pose = FRANKY_HOME + np.array([0.1, -0.1, 0.05, 0.1, -0.1, 0.1, 0.1])
         set_arm_pose(emu, pose)
@@ -39,7 +43,8 @@ def test_dynamixel_leader_drives_the_franka_follower(sim_server, tmp_path):
             }],
             "cameras": [{"type": "synthetic", "name": "front", "width": 32, "height": 32, "fps": 30}],
             "teleop": {"rate_hz": 200, "clock": "wall", "live": False, "duration_s": 3.0,
-                       "safety": {"estop_signal": None}},
+                       "safety": {"estop_signal": None, "follower_lost_s": 5.0, "stale_leader_s": 1.0,
+                                  "stale_follower_s": 1.0}},
         }, registry)
         session = make_session(job, registry)
         try:

@@ -189,3 +189,21 @@ class BoxLiftConfig(SimTaskConfig):
             raise ValueError(f"object_x/object_y ({self.object_x}, {self.object_y}) is off the table "
                              f"(x {TABLE_X[0]}..{TABLE_X[1]}, y {TABLE_Y[0]}..{TABLE_Y[1]} m)")
         return self
+
+
+class FruitPickPlaceConfig(SimTaskConfig):
+    type: Literal["fruit_pick_place"] = "fruit_pick_place"
+    SHAPES: ClassVar[tuple[str, ...]] = ("sphere",)
+    fruit_x: float = Field(0.45, description="nominal x (m) of the fruit")
+    fruit_y: float = Field(0.15, description="nominal y (m) of the fruit")
+    bowl_x: float = Field(0.5, description="x (m) of the bowl centre")
+    bowl_y: float = Field(-0.18, description="y (m) of the bowl centre")
+    max_grip_force: float = Field(20.0, gt=0, description="N of finger force above which the fruit is bruised")
+
+    def placement_problem(self, v) -> Optional[str]:
+        r = v.size[0]
+        if 2 * r > 0.066:
+            return f"the fruit is {2 * r:.3f} m across; the gripper (0.08 m) grasps at most 0.066 m"
+        if r > 0.06:
+            return f"the fruit ({r} m) does not fit in the bowl (inner radius 0.08 m)"
+        return _off_table(self.fruit_x - r, self.fruit_x + r, self.fruit_y - r, self.fruit_y + r)

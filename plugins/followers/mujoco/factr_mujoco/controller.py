@@ -39,18 +39,27 @@ class JointImpedance:
 
 
 class GripperDrive:
-    """Two fingers on one target: P control with a force limit per finger (the damping lives in the model's
-    finger joints, where the integrator treats it implicitly)."""
+    """Two fingers on one target: P control with a force limit per finger, the target approached no faster than
+    `speed` (like the real grippers' closing speed, so fingers do not slam into what they grasp). The damping
+    lives in the model's finger joints, where the integrator treats it implicitly."""
 
-    def __init__(self, travel: float, max_force: float, stiffness: float = 3000.0):
+    def __init__(self, travel: float, max_force: float, stiffness: float = 3000.0, speed: float = 0.1,
+                 control_dt: float = 0.002):
         self.travel = float(travel)
         self.max_force = float(max_force)
         self.kp = float(stiffness)
+        self.step = float(speed) * float(control_dt)
         self.command = 0.0  # 0 open .. 1 closed
+        self.reference = self.travel
+
+    def reset(self, command: float = 0.0) -> None:
+        self.command = command
+        self.reference = self.travel * (1.0 - command)
 
     def force(self, finger_q: np.ndarray) -> np.ndarray:
         target = self.travel * (1.0 - self.command)
-        return np.clip(self.kp * (target - finger_q), -self.max_force, self.max_force)
+        self.reference += float(np.clip(target - self.reference, -self.step, self.step))
+        return np.clip(self.kp * (self.reference - finger_q), -self.max_force, self.max_force)
 
     def position(self, finger_q: np.ndarray) -> float:
         """Normalised gripper position: 0 open .. 1 closed."""

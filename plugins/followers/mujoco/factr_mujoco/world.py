@@ -202,7 +202,8 @@ class MujocoWorld(Simulated):
             force_sensor_adr=m.sensor_adr[m.sensor(p + "wrist_force").id],
             torque_sensor_adr=m.sensor_adr[m.sensor(p + "wrist_torque").id],
             controller=JointImpedance(kp, kd, model.velocity_limits, model.torque_limits, control_dt),
-            gripper=GripperDrive(model.finger_open, force), sensor=sensor, tau_contact=np.zeros(model.dof),
+            gripper=GripperDrive(model.finger_open, force, control_dt=control_dt), sensor=sensor,
+            tau_contact=np.zeros(model.dof),
         )
 
     @property
@@ -253,7 +254,7 @@ class MujocoWorld(Simulated):
             d.qpos[arm.qpos] = q
             arm.controller.reset(q)
             d.qpos[arm.finger_qpos] = arm.model.finger_open
-            arm.gripper.command = 0.0
+            arm.gripper.reset(0.0)
             arm.sensor.reset(seed * 7919 + arm.index)
             arm.tau_contact = np.zeros(arm.model.dof)
         mujoco.mj_forward(m, d)
@@ -384,7 +385,7 @@ class MujocoWorld(Simulated):
         return {"qpos": d.qpos.copy(), "qvel": d.qvel.copy(), "time": float(d.time), "tick": self._tick,
                 "targets": [a.controller.target.copy() for a in self._arms],
                 "refs": [a.controller.reference.copy() for a in self._arms],
-                "grippers": [a.gripper.command for a in self._arms]}
+                "grippers": [(a.gripper.command, a.gripper.reference) for a in self._arms]}
 
     def restore(self, snap: dict) -> None:
         import mujoco
@@ -393,7 +394,8 @@ class MujocoWorld(Simulated):
         d.qpos[:], d.qvel[:], d.time = snap["qpos"], snap["qvel"], snap["time"]
         self._tick = snap["tick"]
         for a, t, r, g in zip(self._arms, snap["targets"], snap["refs"], snap["grippers"]):
-            a.controller.target, a.controller.reference, a.gripper.command = t.copy(), r.copy(), g
+            a.controller.target, a.controller.reference = t.copy(), r.copy()
+            a.gripper.command, a.gripper.reference = g
         mujoco.mj_forward(self.model, d)
 
     def _close_renderers(self) -> None:

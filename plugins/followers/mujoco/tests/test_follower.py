@@ -24,7 +24,8 @@ class TestIiwaContract(FollowerConformance):
 
 class TestRegistration(RegistrationConformance):
     plugin_module = plugin
-    expected = {("follower", "mujoco"), ("camera", "mujoco"), ("task", "pivot"), ("task", "box_lift")}
+    expected = {("follower", "mujoco"), ("camera", "mujoco"), ("task", "pivot"), ("task", "box_lift"),
+                ("task", "fruit_pick_place")}
 
 
 def test_panda_limits_are_franka_datasheet_values():

@@ -14,7 +14,7 @@ import numpy as np
 
 from factr_api.interfaces import ScriptedExpert
 from factr_mujoco.ik import down_rotation
-from factr_mujoco.tasks.motion import CartesianMover
+from factr_mujoco_deformable.motion import PointMover
 from factr_mujoco_deformable import soft_body
 
 PRESS_N = 4.0  # N, target pressing force while rolling
@@ -29,7 +29,7 @@ class DoughExpert(ScriptedExpert):
         self.task = task
 
     def reset(self, world) -> None:
-        self.mover = CartesianMover(world, 0, down_rotation(0.0), speed=0.3)
+        self.mover = PointMover(world, 0, down_rotation(0.0), speed=0.3)
         self.phase = "approach"
         self.t_last = None
         pos, _ = world.object_pose()

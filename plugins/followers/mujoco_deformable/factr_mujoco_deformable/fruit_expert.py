@@ -14,7 +14,7 @@ import numpy as np
 
 from factr_api.interfaces import ScriptedExpert
 from factr_mujoco.ik import down_rotation
-from factr_mujoco.tasks.motion import CartesianMover
+from factr_mujoco_deformable.motion import PointMover
 from factr_mujoco_deformable import soft_body
 from factr_mujoco_deformable.fruit import BOWL_BASE_HALF
 
@@ -46,7 +46,7 @@ class FruitExpert(ScriptedExpert):
 
     def reset(self, world) -> None:
         self.yaw, self.half_width = grasp_yaw_and_half_width(world)
-        self.mover = CartesianMover(world, 0, down_rotation(self.yaw), speed=0.3)
+        self.mover = PointMover(world, 0, down_rotation(self.yaw), speed=0.3)
         self.travel = world.arm(0).model.finger_open
         self.grip_command = float(np.clip(1.0 - (self.half_width - SQUEEZE) / self.travel, 0.0, 1.0))
         self.phase = "approach"

@@ -35,6 +35,7 @@ class ArmModel:
     finger_force: float = 35.0  # N per finger (70 N grasp)
     palm_half: float = 0.031  # m, half-thickness of the hand across its flat sides (tool x), what presses a box
     palm_offset: float = 0.078  # m, from the TCP up (along -tool z) to the middle of those flat sides
+    palm_bottom: float = 0.032  # m from the TCP up to the underside of the hand between the fingers
     mount_back: float = 0.0  # m the base stands behind its nominal spot, so the task area suits the arm's reach
 
     @property

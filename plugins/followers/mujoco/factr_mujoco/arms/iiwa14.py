@@ -93,6 +93,7 @@ IIWA14 = ArmModel(
     home=np.array([0.0, 0.206, 0.0, 1.791, 0.0, 1.145, 0.0]),
     palm_half=0.03,
     palm_offset=0.105,
+    palm_bottom=0.08,
     # with A4 limited to 120° and a 0.26 m tool, a hand pointing down cannot come closer than ~0.41 m to A1;
     # standing 0.1 m back keeps the tasks' near points (x ~ 0.4 m) comfortably inside the workspace
     mount_back=0.1,

@@ -2,8 +2,8 @@
 
 The expert stands in for a person, who watches the robot and corrects: besides moving its commanded point
 toward the goal, the mover integrates the gap between that point and where the follower's TCP really is (the
-leader-follower chain lags and yields under force feedback) and adds it to the IK target, in free motion only:
-in contact the gap is the contact's doing. A `push` (how far into a contact to press) is added on top and left
+leader-follower chain lags and yields under force feedback) and adds it to the IK target, in free motion and once the commanded point has
+stopped (in contact the gap is the contact's doing; while moving it is ordinary tracking delay). A `push` (how far into a contact to press) is added on top and left
 out of that correction, so pressing is not undone.
 """
 
@@ -45,7 +45,7 @@ class CartesianMover:
         norm = np.linalg.norm(push)
         if norm > 1e-9:  # along the push the gap is the contact's doing: leave it
             error -= (error @ push) / norm**2 * push
-        if correct:
+        if correct and dist <= reach:  # only a standing error: while moving, the lag is the arm's normal delay
             self.offset = np.clip(self.offset + SERVO_GAIN * dt * error, -SERVO_LIMIT, SERVO_LIMIT)
         self.q = self.ik.solve(self.q, self.point + self.offset + push, self.rotation, iters=20)
         return self.q

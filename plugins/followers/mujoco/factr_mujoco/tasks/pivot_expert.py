@@ -18,11 +18,13 @@ from factr_mujoco.tasks.pivot import lying_frame
 
 FINGER_HALF = 0.011  # m, from the TCP axis to the finger's pushing face
 UP = np.array([0.0, 0.0, 1.0])
+TOWARD_WALL = np.array([1.0, 0.0, 0.0])  # the fixture's face is the plane x = wall_x
 PIVOT_RATE = np.radians(40.0)  # rad/s of commanded rotation
 LEAD = np.radians(15.0)
 SLIDE_FORCE = 4.0  # N of finger push while sliding the object to the wall
 PIVOT_FORCE = 15.0  # N while pivoting
 DEPTH_GAIN = 0.002  # m per N·s
+MAX_DEPTH = 0.03  # m: deeper only makes a bilateral loop ring
 LADDER_END = 92.0  # deg: a little past upright, so it ends leaning on the wall
 
 
@@ -46,13 +48,14 @@ class PivotExpert(ScriptedExpert):
         self.depth = 0.012
 
     def _measure(self, world):
+        """Object centre, its long axis pointing to the far end (the upper end once raised), the horizontal
+        direction toward the wall, and the angle raised from lying (0) to standing (90°, more if leaning on)."""
         pos, _ = world.object_pose()
         axis = self.task.long_axis(world)
-        if axis[0] > 0:  # point from the wall end to the far end (the wall is at +x)
+        d = TOWARD_WALL
+        if axis @ (UP - d) < 0:  # sign by continuity: away from the wall while lying, up while standing
             axis = -axis
-        horiz = np.array([axis[0], axis[1], 0.0])
-        d = -horiz / max(np.linalg.norm(horiz), 1e-6)
-        theta = float(np.arctan2(axis[2], max(float(np.dot(-axis, d)), 1e-9)))
+        theta = float(np.arctan2(axis[2], -(axis @ d)))
         return pos, axis, d, theta
 
     def action(self, world, t: float):
@@ -113,7 +116,7 @@ class PivotExpert(ScriptedExpert):
         """How far inside the face to command the finger: integral control on the contact force, so the push
         is the same whether the arm is commanded directly or through a compliant leader with force feedback."""
         measured = world.contact_force_between("object", world.arm(0))
-        self.depth = float(np.clip(self.depth + DEPTH_GAIN * (force - measured) * dt, 0.004, 0.06))
+        self.depth = float(np.clip(self.depth + DEPTH_GAIN * (force - measured) * dt, 0.004, MAX_DEPTH))
 
     def _wall_point(self) -> np.ndarray:
         return np.array([self.task.wall_x, 0.0, 0.0])
