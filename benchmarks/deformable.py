@@ -13,10 +13,8 @@ import argparse
 import json
 import os
 import time
-import warnings
 
 os.environ.setdefault("MUJOCO_GL", "egl")
-warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
 
 
 def _task(name):

@@ -23,7 +23,8 @@ fi
 PIP=("$VENV/bin/python" -m pip --disable-pip-version-check -q)
 
 # Every distribution in the repository: the core, the plugins, shipped in dependency order for pip's resolver.
-mapfile -t DISTS < <(cd "$ROOT" && { echo "."; find plugins -name pyproject.toml -not -path '*/.*' -printf '%h\n' | sort; })
+# The example third-party plugin is installed too: the runtime tests drive it as an ordinary plugin.
+mapfile -t DISTS < <(cd "$ROOT" && { echo "."; find plugins -name pyproject.toml -not -path '*/.*' -printf '%h\n' | sort; echo examples/third_party_arm; })
 stamp_file="$VENV/.factr-stamp"
 stamp=$(cd "$ROOT" && cat constraints.txt "${DISTS[@]/%//pyproject.toml}" | sha256sum | cut -d' ' -f1)
 if [ -f "$stamp_file" ] && [ "$(cat "$stamp_file")" = "$stamp" ]; then

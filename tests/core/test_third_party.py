@@ -1,5 +1,10 @@
 """An outside distribution adds an arm: installed it appears, uninstalled it is gone, broken it is reported while
-everything else keeps working. The example plugin is installed for real with pip into a private folder."""
+everything else keeps working.
+
+The example plugin (examples/third_party_arm) is copied under a new distribution name and new type names, so the
+test is independent of whether the example itself is installed in this environment, and installed for real with
+pip into a private folder; uninstalling removes what pip installed.
+"""
 
 from __future__ import annotations
 
@@ -14,14 +19,33 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLE = REPO / "examples" / "third_party_arm"
+RENAMES = [  # order matters: the package name contains the type name
+    ("factr_toy_arm", "factr_outside_arm"),
+    ("factr-toy-arm", "factr-outside-arm"),
+    ('"toy_arm"', '"outside_arm"'),
+    ('"toy_leader"', '"outside_leader"'),
+    ("type: toy_arm", "type: outside_arm"),
+    ("type: toy_leader", "type: outside_leader"),
+]
 
 
-@pytest.fixture(scope="module")
-def installed(tmp_path_factory):
-    site = tmp_path_factory.mktemp("toy_site")
-    build = tmp_path_factory.mktemp("toy_src")
-    src = build / "third_party_arm"
-    shutil.copytree(EXAMPLE, src, ignore=shutil.ignore_patterns("*.egg-info", "__pycache__", "build"))
+def _renamed_copy(dest: Path) -> Path:
+    src = dest / "outside_arm"
+    shutil.copytree(EXAMPLE, src, ignore=shutil.ignore_patterns("*.egg-info", "__pycache__", "build", "tests"))
+    (src / "factr_toy_arm").rename(src / "factr_outside_arm")
+    for path in src.rglob("*"):
+        if path.suffix in (".py", ".toml", ".yaml"):
+            text = path.read_text()
+            for old, new in RENAMES:
+                text = text.replace(old, new)
+            path.write_text(text)
+    return src
+
+
+@pytest.fixture
+def site(tmp_path):
+    site = tmp_path / "site"
+    src = _renamed_copy(tmp_path)
     subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
                     "--target", str(site), str(src)], check=True, capture_output=True, timeout=300)
     return site
@@ -40,46 +64,41 @@ def _types(out):
     return {(r["kind"], r["type"]): r for r in json.loads(out.stdout)}
 
 
-def test_installed_plugin_is_listed_with_its_distribution(installed):
-    rows = _types(factr("plugins", "--json", site=installed))
-    assert rows[("follower", "toy_arm")]["distribution"] == "factr-toy-arm"
-    assert rows[("leader", "toy_leader")]["error"] is None
+def _config(site: Path, tmp_path: Path) -> Path:
+    text = (EXAMPLE / "teleop_wall.yaml").read_text()
+    for old, new in RENAMES:
+        text = text.replace(old, new)
+    path = tmp_path / "outside_wall.yaml"
+    path.write_text(text)
+    return path
 
 
-def _toy_arm_in_environment() -> bool:
-    from importlib import metadata
-
-    try:
-        metadata.distribution("factr-toy-arm")
-        return True
-    except metadata.PackageNotFoundError:
-        return False
-
-
-@pytest.mark.skipif(_toy_arm_in_environment(), reason="factr-toy-arm is installed in this environment itself")
-def test_not_installed_means_not_listed_and_config_rejected():
-    rows = _types(factr("plugins", "--json"))
-    assert ("follower", "toy_arm") not in rows
-    out = factr("validate", str(EXAMPLE / "teleop_wall.yaml"))
-    assert out.returncode == 2 and "unknown follower type 'toy_arm'" in out.stderr
-
-
-def test_config_using_the_plugin_validates_and_runs(installed, tmp_path):
-    out = factr("validate", str(EXAMPLE / "teleop_wall.yaml"), site=installed)
+def test_install_run_uninstall(site, tmp_path):
+    rows = _types(factr("plugins", "--json", site=site))
+    assert rows[("follower", "outside_arm")]["distribution"] == "factr-outside-arm"
+    assert rows[("leader", "outside_leader")]["error"] is None
+    config = _config(site, tmp_path)
+    out = factr("validate", str(config), site=site)
     assert out.returncode == 0, out.stderr
-    out = factr("compose", str(EXAMPLE / "teleop_wall.yaml"), "--set", f"output_dir={tmp_path}", site=installed)
+    out = factr("compose", str(config), "--set", f"output_dir={tmp_path / 'run'}", site=site)
     assert out.returncode == 0, out.stderr
+    # uninstall: remove exactly what pip installed (the package and its dist-info)
+    for path in list(site.iterdir()):
+        shutil.rmtree(path) if path.is_dir() else path.unlink()
+    rows = _types(factr("plugins", "--json", site=site))
+    assert ("follower", "outside_arm") not in rows
+    out = factr("validate", str(config), site=site)
+    assert out.returncode == 2 and "unknown follower type 'outside_arm'" in out.stderr
 
 
-def test_broken_plugin_is_listed_with_error_and_others_still_work(installed, tmp_path):
-    broken = tmp_path / "site"
-    shutil.copytree(installed, broken)
-    (broken / "factr_toy_arm" / "plugin.py").write_text("import factr_toy_dependency_gone\n")
-    rows = json.loads(factr("plugins", "--json", site=broken).stdout)
-    failures = [r for r in rows if r["error"]]
-    assert len(failures) == 1 and failures[0]["distribution"] == "factr-toy-arm"
-    assert "factr_toy_dependency_gone" in failures[0]["error"]
-    assert all(r["error"] is None for r in rows if r["distribution"] != "factr-toy-arm")
-    out = factr("validate", str(EXAMPLE / "teleop_wall.yaml"), site=broken)
+def test_broken_plugin_is_listed_with_error_and_others_still_work(site, tmp_path):
+    baseline = json.loads(factr("plugins", "--json").stdout)
+    (site / "factr_outside_arm" / "plugin.py").write_text("import factr_outside_dependency_gone\n")
+    rows = json.loads(factr("plugins", "--json", site=site).stdout)
+    failures = [r for r in rows if r["error"] and r["distribution"] == "factr-outside-arm"]
+    assert len(failures) == 1 and "factr_outside_dependency_gone" in failures[0]["error"]
+    # every other plugin is exactly as it was without the broken one
+    assert [r for r in rows if r["distribution"] != "factr-outside-arm"] == baseline
+    out = factr("validate", str(_config(site, tmp_path)), site=site)
     assert out.returncode == 2
-    assert "factr-toy-arm" in out.stderr and "failed to load" in out.stderr and "Traceback" not in out.stderr
+    assert "factr-outside-arm" in out.stderr and "failed to load" in out.stderr and "Traceback" not in out.stderr

@@ -20,6 +20,7 @@ from factr_api.types import ObjectVariant
 from factr_mujoco.tasks.base import SimTask
 from factr_mujoco_deformable import soft_body
 from factr_mujoco_deformable.configs import RollingDoughConfig
+from factr_mujoco_deformable.soft_body import soft_variant
 
 
 def lying_quat(yaw: float) -> np.ndarray:
@@ -39,14 +40,15 @@ class RollingDoughTask(SimTask):
     arms = 1
     needs_gripper = False
     max_duration_s = 16.0
+    # name, shape, (radius, half-length) m, rgba, mass (kg), friction, Young's modulus (Pa), damage strain
     TRAIN = [
-        soft_body.soft_variant("dough", "cylinder", (0.03, 0.07), (0.93, 0.85, 0.65, 1.0), 0.2, 1.0, 3e4, 0.3),
-        soft_body.soft_variant("rye_dough", "cylinder", (0.032, 0.06), (0.6, 0.45, 0.3, 1.0), 0.22, 1.0, 4e4, 0.3),
+        soft_variant("dough", "cylinder", (0.03, 0.07), (0.93, 0.85, 0.65, 1.0), 0.2, 1.0, 3e4, 0.3),
+        soft_variant("rye_dough", "cylinder", (0.032, 0.06), (0.6, 0.45, 0.3, 1.0), 0.22, 1.0, 4e4, 0.3),
     ]
     TEST = [
-        soft_body.soft_variant("thin_dough", "cylinder", (0.024, 0.09), (0.97, 0.95, 0.85, 1.0), 0.17, 1.0, 3e4, 0.3),
-        soft_body.soft_variant("pink_fondant", "cylinder", (0.036, 0.065), (0.95, 0.6, 0.7, 1.0), 0.3, 0.9, 6e4, 0.3),
-        soft_body.soft_variant("slack_dough", "cylinder", (0.03, 0.075), (0.85, 0.8, 0.55, 1.0), 0.2, 0.8, 1.5e4, 0.35),
+        soft_variant("thin_dough", "cylinder", (0.024, 0.09), (0.97, 0.95, 0.85, 1.0), 0.17, 1.0, 3e4, 0.3),
+        soft_variant("pink_fondant", "cylinder", (0.036, 0.065), (0.95, 0.6, 0.7, 1.0), 0.3, 0.9, 6e4, 0.3),
+        soft_variant("slack_dough", "cylinder", (0.03, 0.075), (0.85, 0.8, 0.55, 1.0), 0.2, 0.8, 1.5e4, 0.35),
     ]
 
     def __init__(self, config: RollingDoughConfig):

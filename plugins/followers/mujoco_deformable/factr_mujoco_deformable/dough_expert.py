@@ -3,9 +3,10 @@
 Hand pointing down, fingers closed. It comes down on the top of the dough, then strokes back and forth across
 the dough's axis (a sine of `STROKE` m amplitude at `RATE_HZ`): friction at the fingertips turns the dough,
 which rolls along the table under the hand. The pressing depth is regulated on the measured contact force
-(privileged state: the flex contact force), so it presses with about `PRESS_N` whatever the dough's thickness
-and softness — enough to keep the fingertips from slipping, far from smashing it. If the dough leaves the hand (the perturbation hook knocks it away), it lifts off and
-starts over where the dough now lies.
+(privileged state: the flex contact force), so it presses with about `PRESS_N` on average whatever the dough's
+thickness and softness — enough to keep the fingertips from slipping, far from smashing it (the coarse skin's
+octagonal facets give transient peaks of some 25 N as they roll under the fingers). If the dough leaves the hand
+(the perturbation hook knocks it away), it lifts off and starts over where the dough now lies.
 """
 
 from __future__ import annotations

@@ -6,7 +6,8 @@ bowl's inner radius and below its rim, the gripper does not touch it (released),
 < 1 rad/s), all for `hold_s`; and during the whole episode no skin vertex was ever pushed in by more than the
 variant's `damage_strain` x its smallest half-size (a bruise: squeezing too hard fails the episode for good).
 The episode's peak grasp force (N, normal force between fingers and fruit) is kept alongside, for reports.
-Placement (seeded): the fruit at (fruit_x, fruit_y) ± 4 cm, any yaw, resting on a facet of its skin; the bowl is a fixture at (bowl_x, bowl_y).
+Placement (seeded): the fruit at (fruit_x, fruit_y) ± 4 cm, any yaw, resting on a facet of its skin; the bowl
+is a fixture at (bowl_x, bowl_y).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from factr_api.types import ObjectVariant
 from factr_mujoco.tasks.base import SimTask
 from factr_mujoco_deformable import soft_body
 from factr_mujoco_deformable.configs import FruitPickPlaceConfig
+from factr_mujoco_deformable.soft_body import soft_variant
 
 BOWL_WALLS = 16
 BOWL_WALL_HALF_THICK = 0.006
@@ -30,12 +32,13 @@ class FruitPickPlaceTask(SimTask):
     arms = 1
     needs_gripper = True
     max_duration_s = 15.0
-    TRAIN = [soft_body.soft_variant("peach", "sphere", (0.03,), (0.95, 0.6, 0.35, 1.0), 0.12, 1.0, 6e4, 0.25)]
+    # name, shape, half-sizes (m), rgba, mass (kg), friction, Young's modulus (Pa), damage strain
+    TRAIN = [soft_variant("peach", "sphere", (0.03,), (0.95, 0.6, 0.35, 1.0), 0.12, 1.0, 6e4, 0.25)]
     TEST = [
-        soft_body.soft_variant("plum", "sphere", (0.025,), (0.35, 0.1, 0.35, 1.0), 0.07, 0.9, 8e4, 0.25),
-        soft_body.soft_variant("lemon", "ellipsoid", (0.034, 0.026, 0.026), (0.95, 0.85, 0.15, 1.0), 0.11, 0.7, 2e5, 0.2),
-        soft_body.soft_variant("tomato", "ellipsoid", (0.032, 0.032, 0.026), (0.85, 0.12, 0.08, 1.0), 0.1, 0.9, 3e4, 0.2),
-        soft_body.soft_variant("kiwi", "ellipsoid", (0.03, 0.024, 0.024), (0.45, 0.33, 0.18, 1.0), 0.08, 1.1, 5e4, 0.25),
+        soft_variant("plum", "sphere", (0.025,), (0.35, 0.1, 0.35, 1.0), 0.07, 0.9, 8e4, 0.25),
+        soft_variant("lemon", "ellipsoid", (0.034, 0.026, 0.026), (0.95, 0.85, 0.15, 1.0), 0.11, 0.7, 2e5, 0.2),
+        soft_variant("tomato", "ellipsoid", (0.032, 0.032, 0.026), (0.85, 0.12, 0.08, 1.0), 0.1, 0.9, 3e4, 0.2),
+        soft_variant("kiwi", "ellipsoid", (0.03, 0.024, 0.024), (0.45, 0.33, 0.18, 1.0), 0.08, 1.1, 5e4, 0.25),
     ]
 
     def __init__(self, config: FruitPickPlaceConfig):
@@ -117,7 +120,8 @@ class FruitPickPlaceTask(SimTask):
 
     def update(self, world, t: float) -> None:
         self.peak_compression = max(self.peak_compression, soft_body.compression(world))
-        self.peak_grasp_force = max(self.peak_grasp_force, soft_body.soft_contact_force(world, self.finger_bodies(world)))
+        grasp = soft_body.soft_contact_force(world, self.finger_bodies(world))
+        self.peak_grasp_force = max(self.peak_grasp_force, grasp)
         if self.peak_compression > self.damage_limit():
             self.damaged = True
         super().update(world, t)

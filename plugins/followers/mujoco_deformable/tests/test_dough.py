@@ -47,6 +47,7 @@ def test_rolling_on_its_own_without_the_arm_does_not_count():
     assert task.roll_time == 0.0 and not task.success(world)  # ... but nobody rolls it
 
 
+@pytest.mark.slow
 def test_expert_rolling_counts_and_a_long_pause_restarts_the_count():
     task, world = dough(roll_s=1.5)
     r = run_expert_episode(world, task, 0, task.default_variant(), max_duration_s=6.0)
@@ -147,6 +148,7 @@ def test_yaml_dough_variant_is_simulated_and_bad_ones_rejected():
 
 
 @pytest.mark.parametrize("name", ["dough", "rye_dough"])
+@pytest.mark.slow
 def test_expert_rolls_each_train_dough_for_8_seconds(name):
     # one seed per train object here (CI budget); benchmarks/deformable.py measures 20 seeded episodes each
     task, world = dough()
@@ -155,6 +157,7 @@ def test_expert_rolls_each_train_dough_for_8_seconds(name):
     assert r.success and task.roll_time >= 8.0 - 1e-6 and not task.smashed
 
 
+@pytest.mark.slow
 def test_perturbation_restarts_the_count_and_the_expert_rolls_it_again():
     task, world = dough(roll_s=1.5)
     knocked = {}

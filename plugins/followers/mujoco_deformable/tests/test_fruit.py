@@ -130,6 +130,7 @@ def test_bad_fruit_variants_are_rejected_naming_the_field():
         FruitPickPlaceConfig(objects={"x": [{"name": "rock", "shape": "sphere", "size": [0.02], "young": 1e9}]})
 
 
+@pytest.mark.slow
 def test_expert_puts_the_train_fruit_in_the_bowl_undamaged():
     # 2 seeds here (CI budget); benchmarks/deformable.py measures 20 seeded episodes per train object
     task, world = fruit()
@@ -140,6 +141,7 @@ def test_expert_puts_the_train_fruit_in_the_bowl_undamaged():
     assert all(results)
 
 
+@pytest.mark.slow
 def test_expert_recovers_when_the_fruit_is_knocked_out_of_the_hand():
     task, world = fruit()
     knocked = {}
