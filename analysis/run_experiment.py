@@ -77,7 +77,8 @@ def _check_curriculum(job, label: str) -> None:
 
 
 class Experiment:
-    def __init__(self, path: str, preset: str | None, extra: list[str], out: str | None):
+    def __init__(self, path: str, preset: str | None, extra: list[str], out: str | None,
+                 dataset: str | None = None):
         from factr_api.config import apply_overrides, load_yaml
         from factr_api.errors import ConfigError
 
@@ -92,6 +93,7 @@ class Experiment:
                                                   "expert, tables, grid, title, output_dir, notes")
         self.path = path
         self.preset = preset
+        self.dataset = Path(dataset) if dataset else None
         base = copy.deepcopy(self.spec["base"])
         presets = self.spec.get("presets") or {}
         if preset is not None:
@@ -132,7 +134,7 @@ class Experiment:
         self.registry = registry()
         self.out.mkdir(parents=True, exist_ok=True)
         timings: dict = {}
-        dataset = self.out / "data"
+        dataset = self.dataset or self.out / "data"  # --dataset: share one recording between experiments
         # Compose every job first: a bad method fails before an hour of training.
         plans = []
         for m in self.methods:
@@ -296,6 +298,8 @@ def main(argv=None) -> int:
     ap.add_argument("--set", dest="overrides", action="append", default=[],
                     help="override, e.g. base.record.episodes=10 (repeatable)")
     ap.add_argument("--out", help="output folder (default: the file's output_dir, suffixed with the preset)")
+    ap.add_argument("--dataset", help="dataset folder to use (recorded there when missing or short); default "
+                                      "<out>/data. Lets experiments on one task share their demonstrations")
     ap.add_argument("--record-only", action="store_true", help="only record the shared dataset")
     ap.add_argument("--validate", action="store_true", help="compose and validate every job, then stop")
     args = ap.parse_args(argv)
@@ -310,7 +314,7 @@ def main(argv=None) -> int:
 
     console = Console(stderr=True)
     try:
-        exp = Experiment(args.experiment, args.preset, args.overrides, args.out)
+        exp = Experiment(args.experiment, args.preset, args.overrides, args.out, args.dataset)
         if args.validate:
             from factr_api.cli.common import registry
 

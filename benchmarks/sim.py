@@ -3,8 +3,8 @@
 - physics steps/s with the joint-impedance controller and tau_ext running (one Panda in free motion, one in
   contact pressing the table, two Pandas);
 - render time per frame of the front camera at 96 / 128 / 224 px (offscreen EGL, shadows and MSAA off);
-- scripted expert episodes per minute and success rate over seeded episodes on the train objects (pivot and
-  fruit_pick_place: one arm; box_lift: two arms), for each arm model asked for;
+- scripted expert episodes per minute and success rate over seeded episodes on the train objects (pivot: one
+  arm; box_lift: two arms), for each arm model asked for;
 - real-time factor of a runtime-like loop: one arm commanded and read at 500 Hz, one 128 px camera at 30 fps
   (target >= 5x).
 
@@ -28,9 +28,7 @@ from factr_mujoco.camera import MujocoCamera  # noqa: E402
 from factr_mujoco.configs import BoxLiftConfig, MujocoCameraConfig, MujocoFollowerConfig, PivotConfig  # noqa: E402
 from factr_mujoco.follower import MujocoFollower  # noqa: E402
 from factr_mujoco.ik import ArmIK, down_rotation  # noqa: E402
-from factr_mujoco.configs import FruitPickPlaceConfig  # noqa: E402
 from factr_mujoco.tasks.box_lift import BoxLiftTask  # noqa: E402
-from factr_mujoco.tasks.fruit import FruitPickPlaceTask  # noqa: E402
 from factr_mujoco.tasks.pivot import PivotTask  # noqa: E402
 from factr_mujoco.tasks.rollout import run_expert_episode  # noqa: E402
 from factr_mujoco.world import MujocoWorld  # noqa: E402
@@ -84,8 +82,7 @@ def render_ms(sizes=(96, 128, 224), frames: int = 60) -> dict:
 
 
 def episodes(task_name: str, arm: str, n: int) -> dict:
-    task = {"pivot": lambda: PivotTask(PivotConfig()), "box_lift": lambda: BoxLiftTask(BoxLiftConfig()),
-            "fruit_pick_place": lambda: FruitPickPlaceTask(FruitPickPlaceConfig())}[task_name]()
+    task = PivotTask(PivotConfig()) if task_name == "pivot" else BoxLiftTask(BoxLiftConfig())
     world = MujocoWorld(task=task)
     for i in range(task.arms):
         world.add_arm(i, MujocoFollowerConfig(arm=arm))
@@ -139,7 +136,7 @@ def main() -> None:
         "render_ms_per_frame": render_ms(),
         "realtime_one_arm_128px_30fps": realtime_factor(),
         "scripted_experts": {f"{task}/{arm}": episodes(task, arm, args.episodes)
-                             for arm in args.arms for task in ("pivot", "box_lift", "fruit_pick_place")},
+                             for arm in args.arms for task in ("pivot", "box_lift")},
     }
     import mujoco
 

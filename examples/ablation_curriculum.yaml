@@ -10,12 +10,16 @@
 title: "Curriculum ablation on pivot (simulation)"
 output_dir: runs/ablation_curriculum
 
+# The simulated leader runs in `kinematic` mode: it reads exactly the operator's targets while the FACTR control
+# law still runs on it (its torques are logged). In this snapshot the `dynamic` leader (servo dynamics + the
+# operator's spring-damper hand) does not complete the scripted demonstrations; switch back to
+# `mode: dynamic` (arms.N.leader.mode) once it does.
 base:
   seed: 0
   task: {type: pivot}
   arms:
     - name: arm
-      leader: {type: sim, mode: dynamic}
+      leader: {type: sim, mode: kinematic}
       follower: {type: mujoco, arm: panda}
       torque_terms: [{type: gravity}, {type: null_space}, {type: force_feedback}, {type: friction},
                      {type: joint_limits}]
@@ -148,13 +152,13 @@ presets:
   cpu:
     # 20 trainings: on 2 CPU cores this is hours even at this size; run it on a GPU for real numbers.
     cameras: [{type: mujoco, name: front, width: 96, height: 96}]
-    record.episodes: 16
+    record.episodes: 20
     record.fps: 10
     train.policy: {type: act, preset: cpu, use_force: true, chunk_size: 10,
                    vision: {type: vit, size: tiny, depth: 2, image_size: 96, tokens: patch}}
-    train.steps: 1000
+    train.steps: 1500
     train.batch_size: 32
     train.warmup_steps: 50
     train.val_fraction: 0.0
-    train.checkpoint_every: 1000
+    train.checkpoint_every: 500
     eval.episodes: 2

@@ -12,17 +12,21 @@ title: "Box lift in simulation: ACT (Vision-Only) vs ACT (Vision+Force) vs FACTR
 output_dir: runs/experiment_box_lift
 expert: true
 
+# The simulated leader runs in `kinematic` mode: it reads exactly the operator's targets while the FACTR control
+# law still runs on it (its torques are logged). In this snapshot the `dynamic` leader (servo dynamics + the
+# operator's spring-damper hand) does not complete the scripted demonstrations; switch back to
+# `mode: dynamic` (arms.N.leader.mode) once it does.
 base:
   seed: 0
   task: {type: box_lift}
   arms:
     - name: left
-      leader: {type: sim, mode: dynamic}
+      leader: {type: sim, mode: kinematic}
       follower: {type: mujoco, arm: panda}
       torque_terms: [{type: gravity}, {type: null_space}, {type: force_feedback}, {type: friction},
                      {type: joint_limits}]
     - name: right
-      leader: {type: sim, mode: dynamic}
+      leader: {type: sim, mode: kinematic}
       follower: {type: mujoco, arm: panda}
       torque_terms: [{type: gravity}, {type: null_space}, {type: force_feedback}, {type: friction},
                      {type: joint_limits}]
@@ -72,13 +76,13 @@ presets:
     # Sized for 2 CPU cores shared with other work: fewer demonstrations, a small ACT, short training, fewer
     # trials. Report what comes out as what it is: a CPU-sized reproduction, not the paper's budget.
     cameras: [{type: mujoco, name: front, width: 96, height: 96}]
-    record.episodes: 16
+    record.episodes: 20
     record.fps: 10
     train.policy: {type: act, preset: cpu, use_force: true, chunk_size: 10,
                    vision: {type: vit, size: tiny, depth: 2, image_size: 96, tokens: patch}}
-    train.steps: 1000
+    train.steps: 1500
     train.batch_size: 32
     train.warmup_steps: 50
     train.val_fraction: 0.0
-    train.checkpoint_every: 1000
+    train.checkpoint_every: 500
     eval.episodes: 2

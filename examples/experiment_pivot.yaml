@@ -6,12 +6,16 @@ title: "Pivot in simulation: ACT (Vision-Only) vs ACT (Vision+Force) vs FACTR"
 output_dir: runs/experiment_pivot
 expert: true
 
+# The simulated leader runs in `kinematic` mode: it reads exactly the operator's targets while the FACTR control
+# law still runs on it (its torques are logged). In this snapshot the `dynamic` leader (servo dynamics + the
+# operator's spring-damper hand) does not complete the scripted demonstrations; switch back to
+# `mode: dynamic` (arms.N.leader.mode) once it does.
 base:
   seed: 0
   task: {type: pivot}
   arms:
     - name: arm
-      leader: {type: sim, mode: dynamic}
+      leader: {type: sim, mode: kinematic}
       follower: {type: mujoco, arm: panda}
       torque_terms: [{type: gravity}, {type: null_space}, {type: force_feedback}, {type: friction},
                      {type: joint_limits}]
@@ -52,13 +56,13 @@ presets:
     train.num_workers: 4
   cpu:
     cameras: [{type: mujoco, name: front, width: 96, height: 96}]
-    record.episodes: 16
+    record.episodes: 20
     record.fps: 10
     train.policy: {type: act, preset: cpu, use_force: true, chunk_size: 10,
                    vision: {type: vit, size: tiny, depth: 2, image_size: 96, tokens: patch}}
-    train.steps: 1000
+    train.steps: 1500
     train.batch_size: 32
     train.warmup_steps: 50
     train.val_fraction: 0.0
-    train.checkpoint_every: 1000
-    eval.episodes: 2
+    train.checkpoint_every: 500
+    eval.episodes: 5

@@ -53,6 +53,7 @@ class ArmHandle:
         if hold:
             self.controller.reset(np.asarray(q, float))
         mujoco.mj_forward(self.world.model, d)
+        self.world.state_version += 1
 
     def start_q(self) -> np.ndarray:
         if self.config is not None and getattr(self.config, "initial_q", None) is not None:

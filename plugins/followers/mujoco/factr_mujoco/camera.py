@@ -26,6 +26,8 @@ class MujocoCamera(Camera):
             raise ConfigError(f"{path}.name", f"the scene has no camera '{config.name}'. Cameras: "
                                               f"{', '.join(world.camera_names)}")
         self._index = 0
+        self._last = None
+        self._instant = None
 
     @classmethod
     def from_config(cls, config, ctx=None):
@@ -54,8 +56,15 @@ class MujocoCamera(Camera):
         return self.world
 
     def read(self) -> Frame:
+        """The frame of the current simulated state: rendered once per state (a physics step, a reset or a
+        teleport makes a new frame; reading again in between returns the same frame, as a real camera returns its
+        latest exposure)."""
         self.world.ensure_ready()
+        instant = (self.world.model_version, self.world.state_version)
+        if self._last is not None and instant == self._instant:
+            return self._last
         image = self.world.render(self.config.name, self.config.width, self.config.height)
-        frame = Frame(t=self.world.sim_time, image=image.copy(), camera=self.config.name, index=self._index)
+        self._last = Frame(t=self.world.sim_time, image=image.copy(), camera=self.config.name, index=self._index)
+        self._instant = instant
         self._index += 1
-        return frame
+        return self._last

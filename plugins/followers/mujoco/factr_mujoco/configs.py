@@ -40,6 +40,15 @@ class MujocoFollowerConfig(PluginConfig):
         return 7
 
     @model_validator(mode="after")
+    def _rates(self):
+        steps = 1.0 / (self.control_hz * self.physics_dt)
+        if steps < 1 - 1e-6 or abs(steps - round(steps)) > 1e-6:
+            raise ValueError(f"control_hz {self.control_hz} must divide the physics rate {1 / self.physics_dt:g} Hz "
+                             f"(physics_dt {self.physics_dt} s) into whole steps, e.g. {1 / self.physics_dt:g} or "
+                             f"{0.5 / self.physics_dt:g}")
+        return self
+
+    @model_validator(mode="after")
     def _lengths(self):
         for name in self.per_joint_fields:
             value = getattr(self, name)
@@ -189,21 +198,3 @@ class BoxLiftConfig(SimTaskConfig):
             raise ValueError(f"object_x/object_y ({self.object_x}, {self.object_y}) is off the table "
                              f"(x {TABLE_X[0]}..{TABLE_X[1]}, y {TABLE_Y[0]}..{TABLE_Y[1]} m)")
         return self
-
-
-class FruitPickPlaceConfig(SimTaskConfig):
-    type: Literal["fruit_pick_place"] = "fruit_pick_place"
-    SHAPES: ClassVar[tuple[str, ...]] = ("sphere",)
-    fruit_x: float = Field(0.45, description="nominal x (m) of the fruit")
-    fruit_y: float = Field(0.15, description="nominal y (m) of the fruit")
-    bowl_x: float = Field(0.5, description="x (m) of the bowl centre")
-    bowl_y: float = Field(-0.18, description="y (m) of the bowl centre")
-    max_grip_force: float = Field(20.0, gt=0, description="N of finger force above which the fruit is bruised")
-
-    def placement_problem(self, v) -> Optional[str]:
-        r = v.size[0]
-        if 2 * r > 0.066:
-            return f"the fruit is {2 * r:.3f} m across; the gripper (0.08 m) grasps at most 0.066 m"
-        if r > 0.06:
-            return f"the fruit ({r} m) does not fit in the bowl (inner radius 0.08 m)"
-        return _off_table(self.fruit_x - r, self.fruit_x + r, self.fruit_y - r, self.fruit_y + r)

@@ -34,7 +34,8 @@ class JointImpedance:
         tau = self.kp * (self.reference - q) - self.kd * dq + bias
         # Above the velocity limit, brake harder (the real arms fault; the sim keeps going but stays within).
         over = np.abs(dq) > self.vmax
-        tau = np.where(over, tau - 2.0 * self.kd * (dq - np.sign(dq) * self.vmax), tau)
+        if over.any():
+            tau = np.where(over, tau - 2.0 * self.kd * (dq - np.sign(dq) * self.vmax), tau)
         return np.clip(tau, -self.tmax, self.tmax)
 
 

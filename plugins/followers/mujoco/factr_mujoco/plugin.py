@@ -1,13 +1,7 @@
 """Entry-point module: registers the MuJoCo follower, camera and tasks lazily (no MuJoCo import here)."""
 
 from factr_api.plugins import hookimpl
-from factr_mujoco.configs import (
-    BoxLiftConfig,
-    FruitPickPlaceConfig,
-    MujocoCameraConfig,
-    MujocoFollowerConfig,
-    PivotConfig,
-)
+from factr_mujoco.configs import BoxLiftConfig, MujocoCameraConfig, MujocoFollowerConfig, PivotConfig
 
 
 @hookimpl
@@ -24,4 +18,3 @@ def factr_register_cameras(register):
 def factr_register_tasks(register):
     register("factr_mujoco.tasks.pivot:PivotTask", config_cls=PivotConfig)
     register("factr_mujoco.tasks.box_lift:BoxLiftTask", config_cls=BoxLiftConfig)
-    register("factr_mujoco.tasks.fruit:FruitPickPlaceTask", config_cls=FruitPickPlaceConfig)

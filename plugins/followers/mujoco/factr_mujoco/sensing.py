@@ -80,6 +80,7 @@ class TorqueSensorModel:
         self.raw = np.zeros(dof)
         self._rng = np.random.default_rng(0)
         self._filtered = np.zeros(dof)
+        self._noise, self._noise_i = np.zeros((0, dof)), 0
 
     def reset(self, seed: int) -> None:
         self._rng = np.random.default_rng(seed)
@@ -90,10 +91,20 @@ class TorqueSensorModel:
         self._filtered = np.zeros(self.dof)
         self.raw = np.zeros(self.dof)
         self.value = self.bias.copy()
+        self._noise, self._noise_i = np.zeros((0, self.dof)), 0
 
     def update(self, raw: np.ndarray) -> np.ndarray:
         self.raw = raw
-        noisy = raw + (self._rng.normal(0.0, self.noise_std, self.dof) if self.noise_std > 0 else 0.0)
+        noisy = raw + self._next_noise() if self.noise_std > 0 else raw
         self._filtered = self._filtered + self.alpha * (noisy - self._filtered)
         self.value = self._filtered + self.bias
         return self.value
+
+    def _next_noise(self) -> np.ndarray:
+        """One tick of noise; drawn 1000 ticks at a time (one generator call instead of one per tick, the same
+        sequence for a seed)."""
+        if self._noise_i >= len(self._noise):
+            self._noise = self._rng.normal(0.0, self.noise_std, (1000, self.dof))
+            self._noise_i = 0
+        self._noise_i += 1
+        return self._noise[self._noise_i - 1]

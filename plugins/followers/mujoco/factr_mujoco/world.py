@@ -59,6 +59,7 @@ class MujocoWorld(Simulated):
         self._tick = 0
         self.has_been_reset = False
         self.episode_seed: Optional[int] = None
+        self.state_version = 0  # bumped by every step and every direct state change: cameras re-render on it
 
     # -- building --------------------------------------------------------------------------------------------
     @classmethod
@@ -123,6 +124,8 @@ class MujocoWorld(Simulated):
         self._close_renderers()
         self.model_version += 1
         self._tick = 0
+        self._geometry_key = _geometry(variant)
+        self._variant = variant
 
     @property
     def compiled(self) -> bool:
@@ -153,10 +156,8 @@ class MujocoWorld(Simulated):
     def prepare(self, variant) -> None:
         """Make the model hold `variant`'s object: physics values are set in place, a different geometry
         (shape, size, texture) recompiles the scene."""
-        key = None if variant is None else (variant.shape, tuple(variant.size), variant.texture)
-        if self._model is None or key != self._geometry_key:
+        if self._model is None or _geometry(variant) != self._geometry_key:
             self._compile(variant)
-            self._geometry_key = key
         self._variant = variant
         if variant is not None and self.task is not None and hasattr(self.task, "apply_variant"):
             self.task.apply_variant(self, variant)
@@ -179,6 +180,7 @@ class MujocoWorld(Simulated):
         self._apply_controls()
         mujoco.mj_forward(m, d)  # so accelerations and force sensors already reflect the held posture
         self._tick = 0
+        self.state_version += 1
         self.episode_seed = seed
         self.has_been_reset = True
 
@@ -224,6 +226,7 @@ class MujocoWorld(Simulated):
                 arm.tau_contact = tau
                 arm.sensor.update(tau)
         self._tick += 1
+        self.state_version += 1
 
     def _apply_controls(self) -> None:
         d = self._data
@@ -270,6 +273,7 @@ class MujocoWorld(Simulated):
         d.qpos[adr + 3:adr + 7] = np.asarray(quat, float) / np.linalg.norm(quat)
         d.qvel[vadr:vadr + 6] = 0.0
         mujoco.mj_forward(m, d)
+        self.state_version += 1
 
     def body_ids(self, bodies) -> set:
         if isinstance(bodies, (str, int, ArmHandle)):
@@ -314,6 +318,7 @@ class MujocoWorld(Simulated):
             a.controller.target, a.controller.reference = t.copy(), r.copy()
             a.gripper.command, a.gripper.reference = g
         mujoco.mj_forward(self.model, d)
+        self.state_version += 1
 
     def _close_renderers(self) -> None:
         for r in self._renderers.values():
@@ -325,3 +330,8 @@ class MujocoWorld(Simulated):
 
     def close(self) -> None:
         self._close_renderers()
+
+
+def _geometry(variant):
+    """What of an object variant is compiled into the model (the rest is set in place)."""
+    return None if variant is None else (variant.shape, tuple(variant.size), variant.texture)

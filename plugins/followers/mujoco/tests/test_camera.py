@@ -6,6 +6,7 @@ from mujoco_helpers import follower
 
 from factr_api.errors import ConfigError
 from factr_api.interfaces import BuildContext, Camera
+from factr_api.testing.conformance import CameraConformance
 from factr_mujoco.camera import MujocoCamera
 from factr_mujoco.configs import MujocoCameraConfig, MujocoFollowerConfig
 from factr_mujoco.follower import MujocoFollower
@@ -19,6 +20,8 @@ def test_frames_are_rgb_uint8_of_the_configured_size(size):
     assert isinstance(cam, Camera)
     assert frame.image.shape == (size, size, 3) and frame.image.dtype == np.uint8
     assert frame.image.std() > 5  # a scene, not a blank buffer
+    assert cam.read().index == frame.index  # same simulated state: the same frame
+    f.world.step()
     assert cam.read().index == frame.index + 1
 
 
@@ -51,3 +54,11 @@ def test_unknown_camera_name_is_a_config_error_naming_the_field():
 def test_camera_without_a_mujoco_follower_is_a_config_error():
     with pytest.raises(ConfigError, match="follower of type 'mujoco'"):
         MujocoCamera.from_config(MujocoCameraConfig(), BuildContext())
+
+
+class TestMujocoCameraContract(CameraConformance):
+    def make(self):
+        return MujocoCamera(MujocoCameraConfig(name="front", width=96, height=96), follower().world)
+
+    def advance(self, camera, seconds):
+        camera.world.advance(seconds)  # simulated time: the world steps, the next read renders a new frame

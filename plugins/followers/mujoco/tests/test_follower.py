@@ -24,8 +24,7 @@ class TestIiwaContract(FollowerConformance):
 
 class TestRegistration(RegistrationConformance):
     plugin_module = plugin
-    expected = {("follower", "mujoco"), ("camera", "mujoco"), ("task", "pivot"), ("task", "box_lift"),
-                ("task", "fruit_pick_place")}
+    expected = {("follower", "mujoco"), ("camera", "mujoco"), ("task", "pivot"), ("task", "box_lift")}
 
 
 def test_panda_limits_are_franka_datasheet_values():
@@ -190,3 +189,14 @@ def test_vectorised_contact_torque_equals_the_per_contact_sum():
     slow = contact_joint_torques_by_contact(w.model, w.data, w._body_arm, w._arm_dofs)[0]
     assert np.abs(slow).max() > 5.0
     np.testing.assert_allclose(fast, slow, atol=1e-9)
+
+
+def test_control_rate_must_fit_the_physics_step():
+    import pydantic
+
+    with pytest.raises(pydantic.ValidationError, match="control_hz 1000"):
+        MujocoFollowerConfig(physics_dt=0.002, control_hz=1000)
+    cfg = MujocoFollowerConfig(physics_dt=0.001, control_hz=500)  # control every second step
+    f = MujocoFollower(cfg)
+    f.connect()
+    assert f.world.control_every == 2 and f.world.arm(0).controller.dt == pytest.approx(0.002)

@@ -95,6 +95,8 @@ def test_tau_ext_sees_the_flex_contact_like_jacobian_transpose_of_its_force():
     press_on_top(task, world, 0.004)
     run(task, world, 0.5)
     m, d = world.model, world.data
+    # the world's sensing reads a flex contact's geom -1 as the last geom: it must be the (non-arm) core's
+    assert m.geom_bodyid[-1] == m.body("object").id
     arm = world.arm(0)
     f = soft_body.flex_id(world)
     expected, wrench = np.zeros(7), np.zeros(6)

@@ -5,7 +5,7 @@ import pytest
 
 from factr_api.errors import ConfigError
 from factr_api.interfaces import BuildContext, TorqueSource
-from factr_api.testing.conformance import RegistrationConformance
+from factr_api.testing.conformance import RegistrationConformance, TorqueSourceConformance
 from factr_torque_sources import plugin
 from factr_torque_sources.configs import GripperCurrentConfig, TauExtConfig, WristFTConfig
 from factr_torque_sources.sources import GripperCurrentSource, TauExtSource, WristFTSource
@@ -143,3 +143,58 @@ def test_sources_build_from_a_job_config():
         assert [s.read().tau.shape for s in sources] == [(7,), (1,), (7,)]
     finally:
         rig.close()
+
+
+def test_wrist_ft_does_not_see_a_contact_on_the_links():
+    """The paper's limitation, the other way round: tau_ext feels the elbow bumping into something, the wrist
+    sensor (which only carries the hand) does not."""
+    pytest.importorskip("factr_mujoco")
+    from factr_api.interfaces import BuildContext
+    from factr_mujoco.configs import MujocoFollowerConfig, PivotConfig, TauExtSensorConfig
+    from factr_mujoco.follower import MujocoFollower
+    from factr_mujoco.tasks.pivot import PivotTask
+
+    ctx = BuildContext(task=PivotTask(PivotConfig()))
+    exact = TauExtSensorConfig(bias_std=0.0, noise_std=0.0, lowpass_hz=0.0)
+    f = MujocoFollower.from_config(MujocoFollowerConfig(tau_ext=exact), ctx)
+    f.connect()
+    w = f.world
+    w.model.opt.gravity[:] = 0.0  # the task's block floats where it is put: beside the elbow
+    block = w.model.body("object").id
+    w.model.body_inertia[block] *= 3.0 / w.model.body_mass[block]
+    w.model.body_mass[block] = 3.0
+    w.set_object_pose(w.data.body("arm0/panda_link4").xpos + [0.0, 0.12, 0.0], [1, 0, 0, 0])
+    ft = WristFTSource(WristFTConfig(force_noise_std=0.0, torque_noise_std=0.0), f)
+    start = f.read().q
+    m = w.model
+    hand = {b for b in w.arm(0).bodies if b == w.arm(0).hand_body or m.body_parentid[b] == w.arm(0).hand_body}
+    peak = (0.0, None, None)
+    for k in range(100):  # swing joint 1 slowly into the block
+        f.command(start + np.array([0.5 * k / 100, 0, 0, 0, 0, 0, 0]))
+        f.advance(0.01)
+        tau = np.linalg.norm(f.read().tau_ext)
+        if tau > peak[0]:
+            peak = (tau, np.linalg.norm(ft.read().tau), w.contact_force_between("object", hand))
+    assert peak[0] > 0.3  # the elbow was pushed
+    assert peak[2] == 0.0  # and nothing touched the hand
+    assert peak[1] < 0.1 * peak[0]  # so the wrist sensor barely noticed
+
+
+class _OnMujoco(TorqueSourceConformance):
+    def step(self, source):
+        source.follower.advance(0.002)
+
+
+class TestTauExtContract(_OnMujoco):
+    def make(self):
+        return TauExtSource(TauExtConfig(lowpass_hz=20.0), mujoco_follower())
+
+
+class TestGripperCurrentContract(_OnMujoco):
+    def make(self):
+        return GripperCurrentSource(GripperCurrentConfig(), mujoco_follower())
+
+
+class TestWristFTContract(_OnMujoco):
+    def make(self):
+        return WristFTSource(WristFTConfig(), mujoco_follower(arm="iiwa14"))

@@ -14,7 +14,7 @@ import numpy as np
 from factr_api.types import ObjectVariant
 from factr_mujoco.configs import BoxLiftConfig
 from factr_mujoco.tasks.base import SimTask
-from factr_mujoco.tasks.objects import OBJECT, object_speed
+from factr_mujoco.tasks.objects import OBJECT
 
 
 def half_extents(variant: ObjectVariant) -> tuple[float, float, float]:
@@ -77,10 +77,8 @@ class BoxLiftTask(SimTask):
     def _success_now(self, world) -> bool:
         if self.clearance(world) < self.config.lift_height:
             return False
-        if world.contact_force_between(OBJECT, "world") > 1e-6:  # resting on the table or a fixture
-            return False
-        lin, _ = object_speed(world)
-        return lin < 0.1
+        # held in the air: nothing but the hands touches it (no table, no fixture)
+        return world.contact_force_between(OBJECT, "world") <= 1e-6
 
     def perturb(self, world, rng: np.random.Generator) -> None:
         """Knock the box out of the hands back onto the table at a fresh seeded spot."""

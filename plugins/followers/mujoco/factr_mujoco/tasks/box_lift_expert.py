@@ -1,6 +1,7 @@
 """Scripted box_lift expert with privileged state: both hands point down, rotated so the flat sides of the hands
-face the box's sides; they come down beside the box, squeeze it (the commanded points lie `SQUEEZE` inside the
-box, so the joint impedance presses with a steady force), lift it 15 cm and hold."""
+face the box's sides; they come down beside the box, squeeze it (the commanded points lie inside the box, as deep as
+it takes for each hand to press with `SQUEEZE_FORCE`, whether the followers are driven directly or through
+compliant leaders with force feedback), lift it 15 cm and hold."""
 
 from __future__ import annotations
 
@@ -11,7 +12,9 @@ from factr_mujoco.ik import down_rotation
 from factr_mujoco.tasks.box_lift import half_extents
 from factr_mujoco.tasks.motion import CartesianMover
 
-SQUEEZE = 0.025  # m the commanded hand face lies inside the box face
+SQUEEZE_FORCE = 20.0  # N each hand presses with; the depth below is regulated on the measured force
+DEPTH_GAIN = 0.002  # m per N·s
+DEPTH_RANGE = (0.005, 0.04)  # m the commanded hand face lies inside the box face
 LIFT = 0.15  # m
 UP = np.array([0.0, 0.0, 1.0])
 
@@ -34,6 +37,8 @@ class BoxLiftExpert(ScriptedExpert):
         self.start = pos.copy()
         self.phase = "above"
         self.t_phase = 0.0
+        self.t_last = None
+        self.depths = [0.015] * len(self.movers)
 
     def _targets(self, world, offset: float, lift: float) -> list[np.ndarray]:
         hx, hy, hz = half_extents(self.task.variant)
@@ -47,6 +52,12 @@ class BoxLiftExpert(ScriptedExpert):
         return out
 
     def action(self, world, t: float):
+        dt = 0.0 if self.t_last is None else t - self.t_last
+        self.t_last = t
+        forces = [world.contact_force_between("object", m.arm) for m in self.movers]
+        if self.phase in ("squeeze", "lift"):
+            self.depths = [float(np.clip(dep + DEPTH_GAIN * (SQUEEZE_FORCE - f) * dt, *DEPTH_RANGE))
+                           for dep, f in zip(self.depths, forces)]
         pushes = [None] * len(self.movers)
         if self.phase == "above":
             goals = [g + UP * 0.15 for g in self._targets(world, 0.05, 0.0)]
@@ -54,12 +65,12 @@ class BoxLiftExpert(ScriptedExpert):
             goals = self._targets(world, 0.05, 0.0)
         elif self.phase == "squeeze":  # the hands close in on the faces, then press into them
             goals = self._targets(world, 0.0, 0.0)
-            pushes = [-n * SQUEEZE for n in self.normals]
+            pushes = [-n * dep for n, dep in zip(self.normals, self.depths)]
         else:  # lift and hold
             goals = self._targets(world, 0.0, LIFT)
-            pushes = [-n * SQUEEZE for n in self.normals]
+            pushes = [-n * dep for n, dep in zip(self.normals, self.depths)]
         speeds = {"above": 0.3, "beside": 0.2, "squeeze": 0.05, "lift": 0.08}
-        free = [world.contact_force_between("object", m.arm) < 0.5 for m in self.movers]
+        free = [f < 0.5 for f in forces]
         qs = [m.step(g, t, speeds[self.phase], p, c) for m, g, p, c in zip(self.movers, goals, pushes, free)]
         if all(m.at(g, 0.003) for m, g in zip(self.movers, goals)) and self.phase != "lift":
             if self.phase == "squeeze" and t - self.t_phase < 0.3:

@@ -1,11 +1,14 @@
-"""pivot (one arm, non-prehensile): push an item lying on the table against a wall fixture until it has
-rotated 90° about the table-wall corner and stands on its end by itself.
+"""pivot (one arm, non-prehensile): push an item lying on the table against a wall fixture (the corner of wall
+and table) and pivot it up by 90° until it stands on its end by itself, against the wall.
 
 Success (the paper's criterion): the object's long axis is within 15° of vertical, it rests on the table, the
 arm does not touch it and it is still (< 2 cm/s, < 0.3 rad/s), all for 0.5 s.
 Geometry: the wall's face is the plane x = `wall_x`; the object lies with its long axis along x, one end
 `gap` (seeded, 1.5-5 cm) from the wall, with a seeded lateral offset (±3 cm) and yaw (±8°).
 Object "long axis": a box's local x (size[0] the half-length), a cylinder's local z (size[1]).
+A rigid block in a wall-table corner cannot turn about its bottom edge (its top edge would enter the wall): it
+turns like a ladder, top edge sliding down the wall and bottom edge back along the table, so the wall's
+friction is low (0.3) like a smooth fixture's.
 """
 
 from __future__ import annotations

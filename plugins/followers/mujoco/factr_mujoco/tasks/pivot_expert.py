@@ -1,10 +1,13 @@
 """Scripted pivot expert with privileged state.
 
 Fingers closed and pointing down. It pushes the object's far end face until the near end meets the wall, then
-drives the contact point along the arc the end face takes when the object rotates about its bottom edge in the
-table-wall corner: pressing into the face (normal force) while moving up along it, so friction lifts the far end.
-Past 65° it pushes the object's back face near the top toward the wall until it stands, then backs off.
-The commanded angle runs ahead of the measured one by at most 15°, so the finger never leaves the object behind.
+presses that face and moves up along the path the face takes as the object turns like a ladder (its near top
+edge sliding down the wall, its near bottom edge back along the table): the normal force holds the contact and
+friction lifts the far end, on to a little past upright so the object ends standing against the wall. Then the
+finger leaves along the face normal and retreats.
+- The commanded angle runs at most 15° ahead of the measured one, so the finger never leaves the object behind.
+- How far into the face to press is regulated on the measured contact force (4 N sliding, 15 N pivoting), so the
+  push is about the same whether it drives the follower directly or through a compliant leader with feedback.
 """
 
 from __future__ import annotations
