@@ -49,7 +49,10 @@ class ForceFeedbackConfig(PluginConfig):
 
     type: Literal["force_feedback"] = "force_feedback"
     per_joint_fields = ("k_fp", "k_fd")
-    mu_f: float = Field(1.0, ge=0.0, description="mediation scale on the relayed torque (<1 scales feedback down)")
+    # The paper mediates feedback by scaling tau_ext down with mu_f. 0.3 by default: with 1.0, a firm table press
+    # (tau_ext ~ 120 N·m) saturates the 3 N·m leader servos and the simulated operator could not complete pivot
+    # (0/10 recorded episodes vs 3/4 at 0.3; box_lift 4/7 vs 4/4).
+    mu_f: float = Field(0.3, ge=0.0, description="mediation scale on the relayed torque (<1 scales feedback down)")
     k_fp: Optional[PerJoint] = Field(
         None, description="K_fp per joint; default: leader max torque / follower max torque, per joint"
     )

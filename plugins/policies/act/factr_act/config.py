@@ -81,7 +81,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "d_model": 512, "n_heads": 8, "enc_layers": 6, "dec_layers": 6, "ff_dim": 2048, "dropout": 0.1,
         "chunk_size": 100, "force_hidden": 512,
     },
-    # Small enough to train meaningfully on 2 CPU cores (see benchmarks/RESULTS_train_step.md).
+    # Small enough to train meaningfully on 2 CPU cores (see BENCHMARKS.md).
     "cpu": {
         "vision": {"type": "vit", "size": "tiny", "depth": 4, "image_size": 96, "tokens": "patch"},
         "d_model": 128, "n_heads": 4, "enc_layers": 2, "dec_layers": 2, "ff_dim": 512, "dropout": 0.1,
