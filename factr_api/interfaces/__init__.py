@@ -2,7 +2,7 @@
 
 from factr_api.interfaces.base import BuildContext, Closeable, Plugin
 from factr_api.interfaces.control import LeaderDynamics, TorqueContext, TorqueTerm
-from factr_api.interfaces.devices import Camera, Follower, Leader, OperatorDriven, Simulated, TorqueSource
+from factr_api.interfaces.devices import Arm, Camera, Follower, Leader, OperatorDriven, Simulated, TorqueSource
 from factr_api.interfaces.learning import CurriculumOperator, CurriculumScheduler, Policy, VisionEncoder
 from factr_api.interfaces.task import ScriptedExpert, Task
 
@@ -23,6 +23,7 @@ KINDS: dict[str, type] = {
 
 __all__ = [
     "KINDS",
+    "Arm",
     "BuildContext",
     "Camera",
     "Closeable",

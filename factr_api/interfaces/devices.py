@@ -34,26 +34,8 @@ class Simulated(ABC):
         """Current simulated time in s."""
 
 
-class OperatorDriven(ABC):
-    """A simulated leader moved by a simulated operator. Each tick the runtime hands it where the operator's
-    hand wants to be (from a scripted expert or a replayed trajectory); the leader's own dynamics, its control
-    law torques and the operator's spring-damper hand decide where it actually goes."""
-
-    @abstractmethod
-    def set_operator_target(self, q: np.ndarray, gripper: Optional[float] = None) -> None: ...
-
-
-class Leader(Plugin, Closeable, ABC):
-    """A leader arm the operator moves; actuated so it can render force feedback.
-
-    Contract:
-    - `dof` joints in the follower's joint order, `joint_names` of that length.
-    - `connect()` before `read()`; `read()` returns a `LeaderState` with `q` (rad), `dq` (rad/s), optional gripper.
-    - `write_torque(tau)` takes N·m per joint, refuses NaN/Inf (ValueError), saturates at `torque_limits` and
-      returns the torque actually sent. `gripper_torque` (N·m) drives the trigger/gripper when the device has one.
-    - `disable_torque()` makes the arm limp; it is called on every exit path and must not raise.
-    - `close()` is idempotent and leaves the arm torque-free.
-    """
+class Arm(Plugin, Closeable, ABC):
+    """What leaders and followers share: `dof` joints, named in the follower's joint order, and a connection."""
 
     has_gripper: ClassVar[bool] = False
 
@@ -65,6 +47,31 @@ class Leader(Plugin, Closeable, ABC):
     def joint_names(self) -> list[str]:
         return [f"joint{i + 1}" for i in range(self.dof)]
 
+    @abstractmethod
+    def connect(self) -> None: ...
+
+
+class OperatorDriven(ABC):
+    """A simulated leader moved by a simulated operator. Each tick the runtime hands it where the operator's
+    hand wants to be (from a scripted expert or a replayed trajectory); the leader's own dynamics, its control
+    law torques and the operator's spring-damper hand decide where it actually goes."""
+
+    @abstractmethod
+    def set_operator_target(self, q: np.ndarray, gripper: Optional[float] = None) -> None: ...
+
+
+class Leader(Arm):
+    """A leader arm the operator moves; actuated so it can render force feedback.
+
+    Contract:
+    - `dof` joints in the follower's joint order, `joint_names` of that length.
+    - `connect()` before `read()`; `read()` returns a `LeaderState` with `q` (rad), `dq` (rad/s), optional gripper.
+    - `write_torque(tau)` takes N·m per joint, refuses NaN/Inf (ValueError), saturates at `torque_limits` and
+      returns the torque actually sent. `gripper_torque` (N·m) drives the trigger/gripper when the device has one.
+    - `disable_torque()` makes the arm limp; it is called on every exit path and must not raise.
+    - `close()` is idempotent and leaves the arm torque-free.
+    """
+
     @property
     @abstractmethod
     def torque_limits(self) -> np.ndarray:
@@ -73,9 +80,6 @@ class Leader(Plugin, Closeable, ABC):
     @property
     def gripper_torque_limit(self) -> float:
         return 0.0
-
-    @abstractmethod
-    def connect(self) -> None: ...
 
     def calibrate(self) -> None:
         """Find joint offsets/signs. Devices that need no calibration keep this no-op."""
@@ -108,7 +112,7 @@ class Leader(Plugin, Closeable, ABC):
         self.disable_torque()
 
 
-class Follower(Plugin, Closeable, ABC):
+class Follower(Arm):
     """A follower arm that tracks joint targets and reports external joint torque.
 
     Contract:
@@ -122,15 +126,6 @@ class Follower(Plugin, Closeable, ABC):
     """
 
     provides_tau_ext: ClassVar[bool] = True
-    has_gripper: ClassVar[bool] = False
-
-    @property
-    @abstractmethod
-    def dof(self) -> int: ...
-
-    @property
-    def joint_names(self) -> list[str]:
-        return [f"joint{i + 1}" for i in range(self.dof)]
 
     @property
     @abstractmethod
@@ -147,9 +142,6 @@ class Follower(Plugin, Closeable, ABC):
     @property
     @abstractmethod
     def torque_limits(self) -> np.ndarray: ...
-
-    @abstractmethod
-    def connect(self) -> None: ...
 
     @abstractmethod
     def read(self) -> FollowerState: ...
@@ -196,19 +188,23 @@ class TorqueSource(Plugin, ABC):
 
 class Camera(Plugin, Closeable, ABC):
     """An RGB camera. `read()` returns the latest `Frame` without waiting for a new exposure (control never
-    waits on a camera); frames are RGB uint8 (height, width, 3) with a timestamp."""
+    waits on a camera); frames are RGB uint8 (height, width, 3) with a timestamp.
+
+    `name`, `height` and `width` default to the fields of the same names in the plugin's config (`self.config`);
+    override them when the device decides.
+    """
 
     @property
-    @abstractmethod
-    def name(self) -> str: ...
+    def name(self) -> str:
+        return self.config.name
 
     @property
-    @abstractmethod
-    def height(self) -> int: ...
+    def height(self) -> int:
+        return self.config.height
 
     @property
-    @abstractmethod
-    def width(self) -> int: ...
+    def width(self) -> int:
+        return self.config.width
 
     def connect(self) -> None:
         """Open the device. Sim cameras need nothing."""

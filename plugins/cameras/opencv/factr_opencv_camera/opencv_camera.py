@@ -40,18 +40,6 @@ class OpencvCamera(Camera):
         self.device_fps: float | None = None
 
     @property
-    def name(self) -> str:
-        return self.config.name
-
-    @property
-    def height(self) -> int:
-        return self.config.height
-
-    @property
-    def width(self) -> int:
-        return self.config.width
-
-    @property
     def is_file(self) -> bool:
         return self._is_file
 

@@ -30,18 +30,6 @@ class RealsenseCamera(Camera):
         self._pipeline = None
         self._grabber = None
 
-    @property
-    def name(self) -> str:
-        return self.config.name
-
-    @property
-    def height(self) -> int:
-        return self.config.height
-
-    @property
-    def width(self) -> int:
-        return self.config.width
-
     def connect(self) -> None:
         if self._grabber is not None:
             return

@@ -46,18 +46,6 @@ class SyntheticCamera(Camera):
         self._next_due = 0.0
         self._sleep = threading.Event()
 
-    @property
-    def name(self) -> str:
-        return self.config.name
-
-    @property
-    def height(self) -> int:
-        return self.config.height
-
-    @property
-    def width(self) -> int:
-        return self.config.width
-
     def connect(self) -> None:
         if self._grabber is not None:
             return

@@ -40,18 +40,6 @@ class MujocoCamera(Camera):
         return cls(config, world, f"cameras.{index}")
 
     @property
-    def name(self) -> str:
-        return self.config.name
-
-    @property
-    def width(self) -> int:
-        return self.config.width
-
-    @property
-    def height(self) -> int:
-        return self.config.height
-
-    @property
     def sim_world(self):
         return self.world
 
