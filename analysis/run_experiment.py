@@ -78,7 +78,7 @@ def _check_curriculum(job, label: str) -> None:
 
 class Experiment:
     def __init__(self, path: str, preset: str | None, extra: list[str], out: str | None,
-                 dataset: str | None = None):
+                 dataset: str | None = None, only: list[str] | None = None):
         from factr_api.config import apply_overrides, load_yaml
         from factr_api.errors import ConfigError
 
@@ -109,6 +109,11 @@ class Experiment:
         labels = [m.get("label") for m in self.methods]
         if None in labels or len(set(labels)) != len(labels):
             raise ConfigError("methods", f"every method needs a distinct label, got {labels}")
+        if only:
+            unknown = [o for o in only if o not in labels]
+            if unknown:
+                raise ConfigError("--methods", f"no method {unknown}; the file has {labels}")
+            self.methods = [m for m in self.methods if m["label"] in only]
         self.evals = self.spec.get("evals") or [{"name": "main", "set": {}}]
         self.tables = self.spec.get("tables") or {e["name"]: "success" for e in self.evals}
 
@@ -282,7 +287,9 @@ class Experiment:
             lines += [self.spec["notes"].strip(), ""]
         lines += sections
         lines += ["## Wall time", "", "| stage | s |", "|:---|---:|"] + [f"| {k} | {v} |" for k, v in timings.items()]
-        report = write_report(results[first], self.out, title=self.spec.get("title", ""),
+        # one report folder per experiment file: experiments sharing an output folder keep their own reports
+        report = write_report(results[first], self.out / f"report_{Path(self.path).stem}",
+                              title=self.spec.get("title", ""),
                               results_paths=paths[first], preamble="\n".join(lines), tables=False)
         (self.out / "experiment.json").write_text(json.dumps(
             {"experiment": self.path, "preset": self.preset, "timings": timings,
@@ -300,6 +307,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", help="output folder (default: the file's output_dir, suffixed with the preset)")
     ap.add_argument("--dataset", help="dataset folder to use (recorded there when missing or short); default "
                                       "<out>/data. Lets experiments on one task share their demonstrations")
+    ap.add_argument("--methods", help="comma-separated labels: run only these methods of the file")
+    ap.add_argument("--no-expert", action="store_true", help="leave the scripted-expert reference row out")
     ap.add_argument("--record-only", action="store_true", help="only record the shared dataset")
     ap.add_argument("--validate", action="store_true", help="compose and validate every job, then stop")
     args = ap.parse_args(argv)
@@ -314,7 +323,10 @@ def main(argv=None) -> int:
 
     console = Console(stderr=True)
     try:
-        exp = Experiment(args.experiment, args.preset, args.overrides, args.out, args.dataset)
+        only = [m.strip() for m in args.methods.split(",")] if args.methods else None
+        exp = Experiment(args.experiment, args.preset, args.overrides, args.out, args.dataset, only)
+        if args.no_expert:
+            exp.spec["expert"] = False
         if args.validate:
             from factr_api.cli.common import registry
 

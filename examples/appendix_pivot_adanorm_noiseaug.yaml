@@ -3,6 +3,10 @@
 # noise on the images (NoiseAug), all with force input, identical hyperparameters and seed.
 #
 #   python analysis/run_experiment.py examples/appendix_pivot_adanorm_noiseaug.yaml --preset cpu
+#
+# `base`, the FACTR method and the presets equal examples/experiment_pivot.yaml's, so with
+# `--out runs/experiment_pivot` the runner reuses that experiment's dataset and FACTR checkpoint and results
+# (it reuses a result only when its config fingerprint matches) and trains only AdaNorm and NoiseAug.
 title: "Pivot in simulation: FACTR vs AdaNorm vs NoiseAug"
 output_dir: runs/appendix_pivot
 
@@ -67,4 +71,4 @@ presets:
     train.warmup_steps: 50
     train.val_fraction: 0.0
     train.checkpoint_every: 500
-    eval.episodes: 2
+    eval.episodes: 5

@@ -6,9 +6,10 @@ import os
 from pathlib import Path
 from typing import Optional, Sequence
 
+from factr_api.report.attention import summarise_all
 from factr_api.report.plots import load_trace, plot_episode, plot_success
 from factr_api.report.results import EvalResults
-from factr_api.report.tables import ordered_sets, recovery_table, success_table
+from factr_api.report.tables import attention_table, ordered_sets, recovery_table, success_table
 
 
 def write_report(results: Sequence[EvalResults], out_dir: str | Path, title: str = "",
@@ -37,6 +38,8 @@ def write_report(results: Sequence[EvalResults], out_dir: str | Path, title: str
     ]
     if tables:
         lines += _tables(results, sets)
+    if results_paths:
+        lines += _attention(results, results_paths, sets)
     lines += _plots(results, sets, out_dir, results_paths) if plots else []
     lines += _runs(results)
     path = out_dir / name
@@ -65,6 +68,16 @@ def _tables(results, sets) -> list[str]:
             "",
         ]
     return lines
+
+
+def _attention(results, results_paths, sets) -> list[str]:
+    rows = summarise_all(results, results_paths)
+    if not rows:
+        return []
+    return ["## Attention to force", "",
+            "Mean cross-attention of the action tokens on the force token (first decoder layer), over the traced "
+            "episodes, before/without contact and in contact (torque norm > 5 N·m above its start level).", "",
+            attention_table(rows, sets), ""]
 
 
 def _plots(results, sets, out_dir: Path, results_paths) -> list[str]:

@@ -54,7 +54,8 @@ def plot_episode(trace: dict, out: str | Path, title: str = "") -> Path:
     if has_attention:
         ax2 = axes[1, 0]
         ax2.plot(t, trace["attention_force"], color="tab:blue", label="force token")
-        ax2.plot(t, trace["attention_vision"], color="tab:orange", label="vision tokens")
+        if "attention_vision" in trace:
+            ax2.plot(t, trace["attention_vision"], color="tab:orange", label="vision tokens")
         ax2.set_ylabel("cross-attention (decoder 1)")
         ax2.set_ylim(0, 1)
         ax2.legend(loc="upper left", fontsize=8)

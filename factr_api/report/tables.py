@@ -98,3 +98,17 @@ def grid_table(cells: Mapping[tuple[str, str], Count], rows: Sequence[str], cols
     for row in rows:
         lines.append(_row([row] + [str(cells[(row, c)]) if (row, c) in cells else "—" for c in cols]))
     return "\n".join(lines)
+
+
+def attention_table(rows: Sequence[tuple[str, Mapping[str, tuple[float, float, int]]]], sets: Sequence[str]) -> str:
+    """Mean force-token attention (decoder layer 1) out of contact / in contact, per method and set:
+    ``rows = [(label, {set: (free, contact, episodes)})]`` as `factr_api.report.attention.summarise` gives."""
+    header = ["Method"] + [f"{s.capitalize()}: no contact / contact" for s in sets]
+    lines = [_row(header), _rule(len(header))]
+    for label, by_set in rows:
+        cells = [label]
+        for s in sets:
+            free, contact, n = by_set.get(s, (float("nan"), float("nan"), 0))
+            cells.append("—" if n == 0 else f"{free:.2f} / {contact:.2f} ({n} ep.)")
+        lines.append(_row(cells))
+    return "\n".join(lines)

@@ -61,3 +61,13 @@ def test_bad_experiment_input(tmp_path, capsys):
     assert runner.main([str(ROOT / "examples" / "experiment_pivot.yaml"), "--preset", "cpu",
                         "--set", "base.train.steps=50", "--validate"]) == 2
     assert "warm-up of 100 steps" in capsys.readouterr().err
+
+
+def test_method_filter(tmp_path):
+    from factr_api.errors import ConfigError
+
+    path = str(ROOT / "examples" / "experiment_pivot.yaml")
+    exp = runner.Experiment(path, "cpu", [], str(tmp_path), only=["FACTR"])
+    assert [m["label"] for m in exp.methods] == ["FACTR"]
+    with pytest.raises(ConfigError, match="no method"):
+        runner.Experiment(path, "cpu", [], str(tmp_path), only=["ACT"])

@@ -123,3 +123,22 @@ def test_bad_results_files(tmp_path):
     bad.write_text(json.dumps({"format": FORMAT, "task": "box_lift"}))
     with pytest.raises(FactrError, match="malformed"):
         EvalResults.load(bad)
+
+
+def test_force_attention_is_split_at_contact(tmp_path):
+    from factr_api.report.attention import episode_attention, summarise
+
+    t = np.arange(0, 4, 0.1)
+    contact = t >= 2.0
+    tau = np.where(contact[:, None], 12.0, 0.3) * np.ones((len(t), 7))  # ~0.8 N·m at rest, 32 N·m in contact
+    trace = {"t": t, "tau_ext": tau, "attention_force": np.where(contact, 0.7, 0.2)}
+    assert episode_attention(trace) == pytest.approx((0.2, 0.7))
+    assert episode_attention({"t": t, "tau_ext": tau, "attention_force": np.full(len(t), np.nan)}) is None
+    np.savez(tmp_path / "trace.npz", **trace)
+    data = results_json("FACTR", [1], trials=1)
+    data["objects"][0]["episodes"][0]["trace"] = "trace.npz"
+    (tmp_path / "r.json").write_text(json.dumps(data))
+    assert summarise(EvalResults.load(tmp_path / "r.json"), tmp_path / "r.json") == \
+        {"train": (pytest.approx(0.2), pytest.approx(0.7), 1)}
+    md = write_report([EvalResults.load(tmp_path / "r.json")], tmp_path / "rep", results_paths=[tmp_path / "r.json"])
+    assert "| FACTR | 0.20 / 0.70 (1 ep.) |" in md.read_text()
