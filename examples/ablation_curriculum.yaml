@@ -2,8 +2,8 @@
 # Gaussian blur vs downsampling x the schedulers (constant = the fixed-scale baseline, linear, cosine,
 # exponential, step). As in the paper only the test objects are evaluated.
 #
-#   python analysis/run_experiment.py examples/ablation_curriculum.yaml --preset cpu
-#   python analysis/run_experiment.py examples/ablation_curriculum.yaml --preset gpu
+#   factr experiment examples/ablation_curriculum.yaml --preset cpu
+#   factr experiment examples/ablation_curriculum.yaml --preset gpu
 #
 # sigma0 is in the operator's units: blur = Gaussian std (pixels / features), downsample = max-pool kernel size.
 # The dataset is shared with examples/experiment_pivot.yaml when both use the same record.root.

@@ -2,7 +2,7 @@
 # performance"): FACTR vs adaptive layer norm on the action tokens conditioned on force (AdaNorm) vs Gaussian
 # noise on the images (NoiseAug), all with force input, identical hyperparameters and seed.
 #
-#   python analysis/run_experiment.py examples/appendix_pivot_adanorm_noiseaug.yaml --preset cpu
+#   factr experiment examples/appendix_pivot_adanorm_noiseaug.yaml --preset cpu
 #
 # `base`, the FACTR method and the presets equal examples/experiment_pivot.yaml's, so with
 # `--out runs/experiment_pivot` the runner reuses that experiment's dataset and FACTR checkpoint and results

@@ -1,8 +1,8 @@
 # The paper's main comparison on bimanual box lifting, in simulation (paper: Fig. 5, Table "Box Lift", and the
 # recovery table). Run with
 #
-#   python analysis/run_experiment.py examples/experiment_box_lift.yaml --preset cpu    # 2 CPU cores
-#   python analysis/run_experiment.py examples/experiment_box_lift.yaml --preset gpu    # paper-sized, one GPU
+#   factr experiment examples/experiment_box_lift.yaml --preset cpu    # 2 CPU cores
+#   factr experiment examples/experiment_box_lift.yaml --preset gpu    # paper-sized, one GPU
 #
 # Demonstrations are collected once by the scripted operator through two simulated FACTR leader arms
 # (bilateral teleop with force feedback), then ACT vision-only, ACT vision+force and FACTR are trained on the

@@ -1,7 +1,7 @@
 # The paper's comparison on non-prehensile pivoting, in simulation (paper: Table "Non-Prehensile Pivot").
 #
-#   python analysis/run_experiment.py examples/experiment_pivot.yaml --preset cpu
-#   python analysis/run_experiment.py examples/experiment_pivot.yaml --preset gpu
+#   factr experiment examples/experiment_pivot.yaml --preset cpu
+#   factr experiment examples/experiment_pivot.yaml --preset gpu
 title: "Pivot in simulation: ACT (Vision-Only) vs ACT (Vision+Force) vs FACTR"
 output_dir: runs/experiment_pivot
 expert: true

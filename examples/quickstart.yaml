@@ -48,7 +48,7 @@ teleop:
 
 record:
   root: runs/quickstart/data
-  episodes: 10
+  episodes: 16
   fps: 10
   object_set: train
 
@@ -62,12 +62,12 @@ train:
   curriculum:
     operator: {type: blur, space: latent}
     scheduler: {type: linear, sigma0: 5.0, warmup_steps: 100}
-  steps: 1200
+  steps: 2000
   batch_size: 32
   warmup_steps: 50
   val_fraction: 0.0
   log_every: 50
-  checkpoint_every: 600
+  checkpoint_every: 1000
 
 eval:
   object_sets: [train, test]

@@ -8,6 +8,7 @@ FACTR, attends to it more once contact is made.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import Optional, Sequence
 
@@ -45,7 +46,8 @@ def summarise(results: EvalResults, results_path: str | Path, contact_nm: float 
     out = {}
     for s, values in per_set.items():
         arr = np.array(values, dtype=float)
-        with np.errstate(all="ignore"):
+        with warnings.catch_warnings():  # a phase that no episode reached averages to NaN, shown as such
+            warnings.simplefilter("ignore", RuntimeWarning)
             out[s] = (float(np.nanmean(arr[:, 0])), float(np.nanmean(arr[:, 1])), len(values))
     return out
 

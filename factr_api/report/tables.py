@@ -109,6 +109,10 @@ def attention_table(rows: Sequence[tuple[str, Mapping[str, tuple[float, float, i
         cells = [label]
         for s in sets:
             free, contact, n = by_set.get(s, (float("nan"), float("nan"), 0))
-            cells.append("—" if n == 0 else f"{free:.2f} / {contact:.2f} ({n} ep.)")
+            cells.append("—" if n == 0 else f"{_num(free)} / {_num(contact)} ({n} ep.)")
         lines.append(_row(cells))
     return "\n".join(lines)
+
+
+def _num(x: float) -> str:
+    return "—" if x != x else f"{x:.2f}"  # NaN: that phase never occurred

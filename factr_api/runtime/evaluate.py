@@ -3,7 +3,7 @@ and a report (table in the paper's style + attention/torque plots).
 
 Episode seeds depend only on (job seed, object name, episode index), never on the policy, so every method of an
 experiment meets the same placements. `evaluate(...)` is the Python entry point (used by
-`analysis/run_experiment.py` and the tests); `run(job, registry, console, state)` is the stage.
+`factr_api/experiment.py` and the tests); `run(job, registry, console, state)` is the stage.
 """
 
 from __future__ import annotations

@@ -1,8 +1,6 @@
 """Every shipped experiment file composes into valid jobs for each of its presets (what
 `analysis/run_experiment.py --validate` checks before an hour of training)."""
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import pytest
@@ -14,15 +12,7 @@ ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENTS = ["experiment_box_lift", "experiment_pivot", "ablation_curriculum", "appendix_pivot_adanorm_noiseaug"]
 
 
-def _runner():
-    spec = importlib.util.spec_from_file_location("factr_run_experiment", ROOT / "analysis" / "run_experiment.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-runner = _runner()
+import factr_api.experiment as runner  # noqa: E402
 
 
 @pytest.mark.parametrize("name", EXPERIMENTS)

@@ -7,6 +7,8 @@ from typing import List, Optional
 
 import typer
 
+from factr_api.errors import FactrError
+
 SET_HELP = "override a field: --set a.b.c=value (repeatable)"
 
 
@@ -15,8 +17,15 @@ def register(app: typer.Typer) -> None:
     def validate(config: str = typer.Argument(..., help="job YAML file"),
                  set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP)):
         """Check a config against the installed plugins. Exit 0 when valid, 2 with a message otherwise."""
-        from factr_api.cli.common import load
+        from factr_api.cli.common import load, registry
+        from factr_api.config import load_yaml
+        from factr_api.experiment import is_experiment, validate_file
 
+        if is_experiment(load_yaml(config)):
+            if set_:
+                raise FactrError("--set applies to job files; for an experiment use `factr experiment FILE --validate --set base.x=...`")
+            typer.echo(f"{config}: valid experiment ({validate_file(config, registry())})")
+            return
         job, _ = load(config, set_)
         typer.echo(f"{config}: valid ({' -> '.join(job.stages)})")
 

@@ -1,0 +1,374 @@
+"""Run one of the paper's experiments in simulation: record demonstrations once, train every method on them with
+the same hyperparameters and seed, evaluate each on the same seeded episodes, and write the report.
+
+    factr experiment examples/experiment_box_lift.yaml --preset cpu
+    factr experiment examples/experiment_pivot.yaml --preset gpu --set base.train.device=cuda
+
+(`python analysis/run_experiment.py ...` is the same command.) `factr validate` accepts experiment files too: it
+composes and validates every job of every method, eval pass and preset.
+
+An experiment file holds
+- ``base``: a factr job config (without ``job:``), shared by every method;
+- ``methods``: ``{label, set: {dotted.key: value}, presets: {name: {dotted.key: value}}}`` — what differs per
+  method (e.g. ``train.policy.use_force``), and per method and preset; ``row``/``col`` place a method in a grid
+  table (the curriculum ablation);
+- ``evals``: evaluation passes run for every method, each ``{name, set}`` (e.g. ``recovery`` sets
+  ``eval.recovery: true``); ``tables``: how each pass is reported (``success``, ``recovery``, ``rates``, ``grid``);
+- ``presets``: named override sets (``cpu``, ``gpu``) applied to ``base``; ``expert: true`` adds the scripted
+  expert as a reference row.
+
+Everything already done is reused on a rerun (a dataset with enough episodes, a method's final checkpoint, an
+eval pass's results.json), so an interrupted run continues where it stopped. Exit code 2 with one message for a
+bad experiment file or config, like the factr CLI.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+
+
+def _slug(text: str) -> str:
+    return "".join(c.lower() if c.isalnum() else "_" for c in text).strip("_").replace("__", "_") or "method"
+
+
+def _overrides(mapping: dict) -> list[str]:
+    """``{dotted.key: value}`` -> factr's ``--set`` strings; values written as JSON (valid YAML flow), so types
+    and nested mappings survive the YAML parse on the other side."""
+    return [f"{key}={json.dumps(value)}" for key, value in (mapping or {}).items()]
+
+
+def _fingerprint(job, stage: str) -> str:
+    """What a stage's result depends on (its job minus where outputs go), hashed: a rerun reuses a result
+    only when nothing that shaped it changed."""
+    import hashlib
+
+    data = job.model_dump(mode="json")
+    data.pop("job", None)
+    data.pop("output_dir", None)
+    if stage == "train":
+        data.pop("eval", None)
+    for section in ("train", "eval"):
+        if isinstance(data.get(section), dict):
+            data[section].pop("output", None)
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _file_stamp(path) -> str:
+    st = Path(path).stat()
+    return f"{st.st_size}-{int(st.st_mtime)}"
+
+
+def _check_curriculum(job, label: str) -> None:
+    """A warm-up as long as the training would only fail when that method's training starts; say so now."""
+    from factr_api.errors import ConfigError
+
+    sched = job.train.curriculum.scheduler
+    warm = getattr(sched, "warmup_steps", 0) or 0
+    total = getattr(sched, "total_steps", None) or job.train.steps
+    if sched is not None and warm >= total:
+        raise ConfigError(f"methods[{label}].train.curriculum.scheduler.warmup_steps",
+                          f"warm-up of {warm} steps is not shorter than the {total} steps the curriculum runs; "
+                          "lower it (e.g. in the method's presets) or train longer")
+
+
+class Experiment:
+    def __init__(self, path: str, preset: str | None, extra: list[str], out: str | None,
+                 dataset: str | None = None, only: list[str] | None = None):
+        from factr_api.config import apply_overrides, load_yaml
+        from factr_api.errors import ConfigError
+
+        self.spec = load_yaml(path)
+        for key in ("base", "methods"):
+            if key not in self.spec:
+                raise ConfigError(key, f"an experiment file needs '{key}:' (see `factr experiment --help`)")
+        unknown = set(self.spec) - {"title", "output_dir", "base", "methods", "evals", "presets", "expert",
+                                    "tables", "grid", "notes"}
+        if unknown:
+            raise ConfigError(sorted(unknown)[0], f"unknown experiment key; valid: base, methods, evals, presets, "
+                                                  "expert, tables, grid, title, output_dir, notes")
+        self.path = path
+        self.preset = preset
+        self.dataset = Path(dataset) if dataset else None
+        base = copy.deepcopy(self.spec["base"])
+        presets = self.spec.get("presets") or {}
+        if preset is not None:
+            if preset not in presets:
+                raise ConfigError("presets", f"no preset '{preset}'; this file has {sorted(presets) or 'none'}")
+            base = apply_overrides(base, _overrides(presets[preset]))
+        wrapped = apply_overrides({"base": base}, extra)  # --set base.x=... from the command line
+        self.base = wrapped["base"]
+        self.out = Path(out or self.spec.get("output_dir") or f"runs/{Path(path).stem}")
+        if preset is not None and out is None and not self.spec.get("output_dir"):
+            self.out = self.out.with_name(f"{self.out.name}_{preset}")
+        self.methods = self.spec["methods"]
+        labels = [m.get("label") for m in self.methods]
+        if None in labels or len(set(labels)) != len(labels):
+            raise ConfigError("methods", f"every method needs a distinct label, got {labels}")
+        if only:
+            unknown = [o for o in only if o not in labels]
+            if unknown:
+                raise ConfigError("--methods", f"no method {unknown}; the file has {labels}")
+            self.methods = [m for m in self.methods if m["label"] in only]
+        self.evals = self.spec.get("evals") or [{"name": "main", "set": {}}]
+        self.tables = self.spec.get("tables") or {e["name"]: "success" for e in self.evals}
+
+    def validate(self) -> str:
+        """Compose and validate every job this experiment would run (record, each method's train and eval
+        passes) without running anything; needs `self.registry`. Returns a one-line summary."""
+        self.job("record", None)
+        for m in self.methods:
+            _check_curriculum(self.job("train", m), m["label"])
+            for e in self.evals:
+                self.job("eval", m, e, **{"eval.checkpoint": self.path})
+        return f"{len(self.methods)} methods, {len(self.evals)} eval passes"
+
+    def job(self, stage: str, method: dict | None = None, eval_pass: dict | None = None, **fields):
+        """The validated job of one stage for one method (exits 2 on a bad composition)."""
+        from factr_api.config import apply_overrides, validate_job
+
+        data = copy.deepcopy(self.base)
+        if method is not None:
+            data = apply_overrides(data, _overrides(method.get("set")))
+            # per-preset method settings (e.g. a shorter curriculum warm-up for the CPU preset's fewer steps)
+            data = apply_overrides(data, _overrides((method.get("presets") or {}).get(self.preset)))
+        if eval_pass is not None:
+            data = apply_overrides(data, _overrides(eval_pass.get("set")))
+        data = apply_overrides(data, _overrides(fields))
+        data["job"] = stage
+        data["output_dir"] = str(self.out)
+        return validate_job(data, self.registry)
+
+    def run(self, console, only_record: bool = False) -> Path:
+        from factr_api.cli.common import registry
+
+        self.registry = registry()
+        self.out.mkdir(parents=True, exist_ok=True)
+        timings: dict = {}
+        dataset = self.dataset or self.out / "data"  # --dataset: share one recording between experiments
+        # Compose every job first: a bad method fails before an hour of training.
+        plans = []
+        for m in self.methods:
+            slug = _slug(m["label"])
+            train_job = self.job("train", m, **{"train.dataset": str(dataset), "train.output": str(self.out / slug / "train")})
+            _check_curriculum(train_job, m["label"])
+            plans.append((m, slug, train_job))
+        record_job = self.job("record", None, **{"record.root": str(dataset)})
+        t0 = time.perf_counter()
+        self._record(record_job, console)
+        timings["record_s"] = round(time.perf_counter() - t0, 1)
+        if only_record:
+            return dataset
+        results: dict[str, list] = {e["name"]: [] for e in self.evals}
+        paths: dict[str, list] = {e["name"]: [] for e in self.evals}
+        if self.spec.get("expert"):
+            for e in self.evals:
+                res, path = self._expert(e, console)
+                results[e["name"]].append(res)
+                paths[e["name"]].append(path)
+        for m, slug, train_job in plans:
+            t0 = time.perf_counter()
+            checkpoint = self._train(train_job, console)
+            timings[f"train_s/{m['label']}"] = round(time.perf_counter() - t0, 1)
+            for e in self.evals:
+                t0 = time.perf_counter()
+                res, path = self._eval(m, slug, e, checkpoint, console)
+                timings[f"eval_s/{m['label']}/{e['name']}"] = round(time.perf_counter() - t0, 1)
+                results[e["name"]].append(res)
+                paths[e["name"]].append(path)
+        return self._report(results, paths, timings, console)
+
+    # -- stages ---------------------------------------------------------------------------------------------
+    def _record(self, job, console) -> None:
+        from factr_api.data import DatasetReader
+        from factr_api.errors import FactrError
+        from factr_api.runtime.jobs import run_job
+
+        root = Path(job.record.root)
+        if (root / "meta" / "info.json").is_file():
+            try:
+                have = DatasetReader(root).num_episodes
+            except FactrError:
+                have = 0
+            if have >= job.record.episodes:
+                console.print(f"dataset {root}: {have} episodes already recorded; reusing it")
+                return
+            job = job.model_copy(update={"record": job.record.model_copy(
+                update={"episodes": job.record.episodes - have})})
+        run_job(job, self.registry, console)
+
+    def _train(self, job, console) -> str:
+        from factr_api.runtime.jobs import run_job
+
+        done = Path(job.train.output) / "DONE.json"
+        fingerprint = _fingerprint(job, "train")
+        if done.is_file():
+            record = json.loads(done.read_text())
+            if record.get("fingerprint") == fingerprint and Path(record["checkpoint"]).is_file():
+                console.print(f"{job.train.output}: trained already with this config; reusing {record['checkpoint']}")
+                return record["checkpoint"]
+        state = run_job(job, self.registry, console)
+        done.parent.mkdir(parents=True, exist_ok=True)
+        done.write_text(json.dumps({"checkpoint": state["checkpoint"], "fingerprint": fingerprint}) + "\n")
+        return state["checkpoint"]
+
+    def _eval(self, method, slug, eval_pass, checkpoint, console):
+        from factr_api.report import EvalResults
+        from factr_api.runtime.jobs import run_job
+
+        out = self.out / slug / eval_pass["name"]
+        path = out / "results.json"
+        job = self.job("eval", method, eval_pass, **{"eval.checkpoint": checkpoint, "eval.output": str(out),
+                                                    "eval.label": method["label"], "eval.report": False})
+        fingerprint = _fingerprint(job, "eval") + "/" + _file_stamp(checkpoint)
+        stamp = out / "DONE.json"
+        if path.is_file() and stamp.is_file() and json.loads(stamp.read_text()).get("fingerprint") == fingerprint:
+            console.print(f"{path}: evaluated already with this config and checkpoint; reusing it")
+            return EvalResults.load(path), path
+        state = run_job(job, self.registry, console)
+        stamp.write_text(json.dumps({"fingerprint": fingerprint}) + "\n")
+        return EvalResults.load(state["eval_results"]), Path(state["eval_results"])
+
+    def _expert(self, eval_pass, console):
+        from factr_api.report import EvalResults
+        from factr_api.runtime.build import build_rig
+        from factr_api.runtime.evaluate import ScriptedExpertPolicy, evaluate
+
+        out = self.out / "scripted_expert" / eval_pass["name"]
+        path = out / "results.json"
+        if path.is_file():
+            return EvalResults.load(path), path
+        # any checkpoint path passes validation here; the expert needs none
+        job = self.job("eval", None, eval_pass, **{"eval.checkpoint": str(self.path), "eval.output": str(out)})
+        rig = build_rig(job, self.registry, with_leaders=False)
+        try:
+            return evaluate(job, self.registry, ScriptedExpertPolicy(rig.task), label="Scripted expert",
+                            out_dir=out, console=console, rig=rig)
+        finally:
+            rig.close()
+
+    # -- report ---------------------------------------------------------------------------------------------
+    def _table(self, kind: str, res: list, learned: list) -> str:
+        from factr_api.errors import ConfigError
+        from factr_api.report import Count, grid_table, rate_table, recovery_table, success_table
+        from factr_api.report.tables import ordered_sets
+
+        if kind == "success":
+            return success_table(res, ordered_sets(res))
+        if kind == "recovery":
+            return recovery_table(res)
+        if kind == "rates":
+            return rate_table(learned)
+        if kind == "grid":
+            grid = self.spec.get("grid") or {}
+            cells = {}
+            for m, r in zip(self.methods, learned):
+                if "row" in m and "col" in m:
+                    c = r.set_count(grid.get("set", "test"))
+                    cells[(m["row"], m["col"])] = Count(c.successes, c.trials)
+            return (f"Successes on the {grid.get('set', 'test')} objects.\n\n"
+                    + grid_table(cells, grid.get("rows", []), grid.get("cols", []), grid.get("corner", ""))
+                    + "\n\n" + success_table(res, ordered_sets(res)))
+        raise ConfigError("tables", f"unknown table kind '{kind}'; use success, recovery, rates or grid")
+
+    def _report(self, results, paths, timings, console) -> Path:
+        from factr_api.report import write_report
+
+        first = self.evals[0]["name"]
+        sections = []
+        for e in self.evals:
+            name = e["name"]
+            kinds = self.tables.get(name, "success")
+            res = results[name]
+            learned = [r for r in res if r.label != "Scripted expert"]
+            sections.append(f"## {e.get('title', name)}\n")
+            for kind in [kinds] if isinstance(kinds, str) else kinds:
+                sections.append(self._table(kind, res, learned))
+                sections.append("")
+        lines = [f"Command: `{' '.join([sys.executable.split('/')[-1]] + sys.argv)}`", "",
+                 f"Experiment file: `{self.path}`; preset: `{self.preset}`; seed: {self.base.get('seed', 0)}; "
+                 f"output: `{self.out}`. Machine: {platform.machine()}, {os.cpu_count()} CPU(s), "
+                 f"Python {platform.python_version()}.", ""]
+        if self.spec.get("notes"):
+            lines += [self.spec["notes"].strip(), ""]
+        lines += sections
+        lines += ["## Wall time", "", "| stage | s |", "|:---|---:|"] + [f"| {k} | {v} |" for k, v in timings.items()]
+        # one report folder per experiment file: experiments sharing an output folder keep their own reports
+        report = write_report(results[first], self.out / f"report_{Path(self.path).stem}",
+                              title=self.spec.get("title", ""),
+                              results_paths=paths[first], preamble="\n".join(lines), tables=False)
+        (self.out / "experiment.json").write_text(json.dumps(
+            {"experiment": self.path, "preset": self.preset, "timings": timings,
+             "results": {k: [str(p) for p in v] for k, v in paths.items()}}, indent=2) + "\n")
+        console.print(f"[bold green]report:[/] {report}")
+        return report
+
+
+def is_experiment(data: dict) -> bool:
+    """An experiment file (rather than a job file) has `base:` and `methods:` at the top level."""
+    return isinstance(data, dict) and "base" in data and "methods" in data and "job" not in data
+
+
+def validate_file(path: str, registry) -> str:
+    """Validate an experiment file for no preset and for each of its presets; a summary line, or ConfigError."""
+    from factr_api.config import load_yaml
+
+    presets = [None] + sorted(load_yaml(path).get("presets") or {})
+    for preset in presets:
+        exp = Experiment(path, preset, [], None)
+        exp.registry = registry
+        summary = exp.validate()
+    return f"{summary}, presets: {', '.join(p for p in presets if p) or 'none'}"
+
+
+def main(argv=None, prog: str | None = None) -> int:
+    ap = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
+    ap.add_argument("experiment", help="experiment YAML (examples/experiment_*.yaml)")
+    ap.add_argument("--preset", help="a preset of the file (cpu, gpu)")
+    ap.add_argument("--set", dest="overrides", action="append", default=[],
+                    help="override, e.g. base.record.episodes=10 (repeatable)")
+    ap.add_argument("--out", help="output folder (default: the file's output_dir, suffixed with the preset)")
+    ap.add_argument("--dataset", help="dataset folder to use (recorded there when missing or short); default "
+                                      "<out>/data. Lets experiments on one task share their demonstrations")
+    ap.add_argument("--methods", help="comma-separated labels: run only these methods of the file")
+    ap.add_argument("--no-expert", action="store_true", help="leave the scripted-expert reference row out")
+    ap.add_argument("--record-only", action="store_true", help="only record the shared dataset")
+    ap.add_argument("--validate", action="store_true", help="compose and validate every job, then stop")
+    args = ap.parse_args(argv)
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    # One intra-op thread: on a small, shared CPU box torch's default thread pool oversubscribes the cores and
+    # a training step ran ~6x slower (measured: 3.3 s vs 0.35 s per step on 2 loaded cores). Set
+    # OMP_NUM_THREADS yourself to override (e.g. on a GPU host with many cores).
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from rich.console import Console
+
+    from factr_api.errors import FactrError
+
+    console = Console(stderr=True)
+    try:
+        only = [m.strip() for m in args.methods.split(",")] if args.methods else None
+        exp = Experiment(args.experiment, args.preset, args.overrides, args.out, args.dataset, only)
+        if args.no_expert:
+            exp.spec["expert"] = False
+        if args.validate:
+            from factr_api.cli.common import registry
+
+            exp.registry = registry()
+            console.print(f"{args.experiment}: valid ({exp.validate()})")
+            return 0
+        exp.run(console, only_record=args.record_only)
+    except FactrError as exc:
+        console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+        return exc.exit_code
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
