@@ -13,9 +13,10 @@
 #    results.json, a markdown table in the paper's style and attention/torque plots are written, and the
 #    report's location is printed at the end.
 #
-# Small on purpose: 10 demonstrations and 1200 gradient steps of a small ACT. In a pilot with 12 demonstrations
-# and 1500 steps such a policy pivoted the training blocks in 5 of 6 episodes and the unseen ones in 2 of 6;
-# expect numbers of that order, not the paper's. The paper's comparison: examples/experiment_pivot.yaml.
+# Small on purpose: 16 demonstrations and 2000 gradient steps of a small ACT. Measured on the 2-core dev
+# machine (shared with other jobs, OMP_NUM_THREADS=1): 8.5 minutes end to end; the policy pivoted the training
+# block in 1 of 2 episodes and the unseen one in 2 of 2. With so few trials expect anything from 0 to 2 of 2;
+# the paper's comparison is examples/experiment_pivot.yaml (results: docs/RESULTS.md).
 # On a 2-core machine that is busy with other work, run it with OMP_NUM_THREADS=1 (torch's thread pool
 # oversubscribes loaded cores and training slows several-fold).
 job: [record, train, eval]

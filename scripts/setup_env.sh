@@ -34,11 +34,27 @@ fi
 echo "[setup] installing torch==2.13.0 (CPU) first"
 "${PIP[@]}" install "torch==2.13.0"
 echo "[setup] installing factr and ${#DISTS[@]} distributions (editable)"
-# The core with its extras; each plugin with its `test` extra (what its own tests need, e.g. franky-sim).
-args=(-e "$ROOT[bimanual,test]")
-for d in "${DISTS[@]:1}"; do
-  if grep -q '^test *=' "$ROOT/$d/pyproject.toml"; then args+=(-e "$ROOT/$d[test]"); else args+=(-e "$ROOT/$d"); fi
-done
-"${PIP[@]}" install -c "$ROOT/constraints.txt" "${args[@]}"
+# Every distribution editable, plus what their `test` extras (and the core's `bimanual` extra) need from PyPI.
+# The extras are collected here rather than written `-e path[test]`: pip's resolver then cannot match a local
+# distribution required by another one (factr-dynamixel -> factr-leader) to its extras-carrying candidate.
+args=()
+for d in "${DISTS[@]}"; do args+=(-e "$ROOT/$d"); done
+mapfile -t EXTRA_REQS < <("$VENV/bin/python" - "$ROOT" "${DISTS[@]}" <<'PY'
+import re, sys, tomllib
+from pathlib import Path
+root, dists = Path(sys.argv[1]), sys.argv[2:]
+local, reqs = set(), []
+for d in dists:
+    project = tomllib.loads((root / d / "pyproject.toml").read_text())["project"]
+    local.add(re.sub(r"[-_.]+", "-", project["name"]).lower())
+    extras = project.get("optional-dependencies", {})
+    reqs += extras.get("test", []) + (extras.get("bimanual", []) if d == "." else [])
+for r in dict.fromkeys(reqs):
+    name = re.sub(r"[-_.]+", "-", re.split(r"[ ;<>=!~\[]", r, maxsplit=1)[0]).lower()
+    if name not in local:
+        print(r)
+PY
+)
+"${PIP[@]}" install -c "$ROOT/constraints.txt" "${args[@]}" "${EXTRA_REQS[@]}"
 echo "$stamp" > "$stamp_file"
 echo "[setup] done: $VENV"
