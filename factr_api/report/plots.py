@@ -29,6 +29,18 @@ def _pyplot():
     return plt
 
 
+def save_figure(fig, out: str | Path, dpi: int = 110) -> Path:
+    """Lay out, write (creating the folder) and close a matplotlib figure; the PNG's path."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out
+
+
 def load_trace(path: str | Path) -> dict:
     path = Path(path)
     if not path.is_file():
@@ -68,12 +80,7 @@ def plot_episode(trace: dict, out: str | Path, title: str = "") -> Path:
     axes[-1, 0].set_xlabel("time (s)")
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)
 
 
 def plot_success(results: Sequence[EvalResults], sets: Sequence[str], out: str | Path, title: str = "") -> Path:
@@ -95,9 +102,4 @@ def plot_success(results: Sequence[EvalResults], sets: Sequence[str], out: str |
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     if title:
         ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out)

@@ -8,6 +8,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from factr_api.report.plots import save_figure
+
 
 def _pyplot():
     import matplotlib
@@ -44,12 +46,7 @@ def plot_attention(history: Sequence[dict], path, layer: int = 0, dt: Optional[f
     ax.set_ylim(0, 1)
     ax.legend(loc="upper right")
     ax.set_title(title or "cross-attention of action tokens")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)
 
 
 def plot_torque_norm(efforts, path, dt: Optional[float] = None, arm_dofs: Optional[Sequence[int]] = None,
@@ -73,9 +70,4 @@ def plot_torque_norm(efforts, path, dt: Optional[float] = None, arm_dofs: Option
     ax.set_ylabel("external torque norm (N·m)")
     ax.legend(loc="upper right")
     ax.set_title(title or "external joint torque")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)
