@@ -14,6 +14,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from factr_api.errors import DeviceError
+from factr_api.interfaces import Camera
 from factr_api.types import Frame
 
 
@@ -95,3 +96,20 @@ class LatestFrame:
         if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(timeout=3.0)
         self._thread = None
+
+
+class GrabbedCamera(Camera):
+    """A camera whose frames come from a `LatestFrame` thread (`self._grabber`, None while disconnected):
+    `read()` hands out the newest frame and `_stop_grabber()` ends the thread."""
+
+    _grabber: Optional[LatestFrame] = None
+
+    def read(self) -> Frame:
+        if self._grabber is None:
+            raise DeviceError(f"camera '{self.config.name}' is not connected; call connect() first")
+        return self._grabber.read()
+
+    def _stop_grabber(self) -> None:
+        if self._grabber is not None:
+            self._grabber.stop()
+            self._grabber = None

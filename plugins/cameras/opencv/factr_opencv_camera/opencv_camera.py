@@ -8,9 +8,7 @@ import time
 import numpy as np
 
 from factr_api.errors import DeviceError
-from factr_api.interfaces import Camera
-from factr_api.types import Frame
-from factr_opencv_camera.capture import EndOfStream, LatestFrame
+from factr_opencv_camera.capture import EndOfStream, GrabbedCamera, LatestFrame
 from factr_opencv_camera.config import OpencvCameraConfig
 from factr_opencv_camera.shaping import shape_frame
 
@@ -26,7 +24,7 @@ def import_cv2():
 _BACKENDS = {"auto": "CAP_ANY", "v4l2": "CAP_V4L2", "ffmpeg": "CAP_FFMPEG", "gstreamer": "CAP_GSTREAMER"}
 
 
-class OpencvCamera(Camera):
+class OpencvCamera(GrabbedCamera):
     type_name = "opencv"
     Config = OpencvCameraConfig
 
@@ -102,19 +100,12 @@ class OpencvCamera(Camera):
             raise DeviceError(f"camera '{self.config.name}' stopped delivering frames (unplugged?)")
         return shape_frame(image, self.config)
 
-    def read(self) -> Frame:
-        if self._grabber is None:
-            raise DeviceError(f"camera '{self.config.name}' is not connected; call connect() first")
-        return self._grabber.read()
-
     @property
     def frames_captured(self) -> int:
         return self._grabber.frames_captured if self._grabber is not None else 0
 
     def _release(self) -> None:
-        if self._grabber is not None:
-            self._grabber.stop()
-            self._grabber = None
+        self._stop_grabber()
         if self._cap is not None:
             self._cap.release()
             self._cap = None

@@ -5,9 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from factr_api.errors import DeviceError
-from factr_api.interfaces import Camera
-from factr_api.types import Frame
-from factr_opencv_camera.capture import LatestFrame
+from factr_opencv_camera.capture import GrabbedCamera, LatestFrame
 from factr_opencv_camera.config import RealsenseCameraConfig
 
 
@@ -21,7 +19,7 @@ def import_rs():
     return rs
 
 
-class RealsenseCamera(Camera):
+class RealsenseCamera(GrabbedCamera):
     type_name = "realsense"
     Config = RealsenseCameraConfig
 
@@ -64,15 +62,8 @@ class RealsenseCamera(Camera):
             raise DeviceError(f"camera '{self.config.name}': the RealSense delivered no colour frame")
         return shape_frame(np.asanyarray(color.get_data()), self.config, bgr=False)
 
-    def read(self) -> Frame:
-        if self._grabber is None:
-            raise DeviceError(f"camera '{self.config.name}' is not connected; call connect() first")
-        return self._grabber.read()
-
     def _close_impl(self) -> None:
-        if self._grabber is not None:
-            self._grabber.stop()
-            self._grabber = None
+        self._stop_grabber()
         if self._pipeline is not None:
             try:
                 self._pipeline.stop()

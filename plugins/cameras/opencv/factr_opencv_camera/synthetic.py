@@ -7,10 +7,7 @@ import time
 
 import numpy as np
 
-from factr_api.errors import DeviceError
-from factr_api.interfaces import Camera
-from factr_api.types import Frame
-from factr_opencv_camera.capture import LatestFrame
+from factr_opencv_camera.capture import GrabbedCamera, LatestFrame
 from factr_opencv_camera.config import SyntheticCameraConfig
 
 
@@ -35,7 +32,7 @@ def decode_index(image: np.ndarray) -> int:
     return int(image[0, 0, 0])
 
 
-class SyntheticCamera(Camera):
+class SyntheticCamera(GrabbedCamera):
     type_name = "synthetic"
     Config = SyntheticCameraConfig
 
@@ -65,13 +62,6 @@ class SyntheticCamera(Camera):
         self._index += 1
         return image
 
-    def read(self) -> Frame:
-        if self._grabber is None:
-            raise DeviceError(f"camera '{self.config.name}' is not connected; call connect() first")
-        return self._grabber.read()
-
     def _close_impl(self) -> None:
-        if self._grabber is not None:
-            self._sleep.set()
-            self._grabber.stop()
-            self._grabber = None
+        self._sleep.set()
+        self._stop_grabber()
