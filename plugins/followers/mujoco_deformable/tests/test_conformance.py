@@ -1,36 +1,19 @@
 """The core's conformance suites for both deformable tasks and the plugin's registration."""
 
-import numpy as np
-
-from factr_api.testing.conformance import RegistrationConformance, TaskConformance
-from factr_mujoco.configs import MujocoFollowerConfig
-from factr_mujoco.world import MujocoWorld
+from factr_api.testing.conformance import RegistrationConformance
+from factr_mujoco.testing import MujocoTaskConformance
 from factr_mujoco_deformable import plugin
 from factr_mujoco_deformable.configs import FruitPickPlaceConfig, RollingDoughConfig
 
 
-class _MujocoTaskConformance(TaskConformance):
-    def make_world(self, task):
-        world = MujocoWorld(task=task)
-        world.add_arm(0, MujocoFollowerConfig())
-        return world
-
-    def object_pose(self, world):
-        pos, quat = world.object_pose()
-        return np.concatenate([pos, quat])
-
-    def advance(self, world, seconds):
-        world.advance(seconds)
-
-
-class TestFruitPickPlaceConformance(_MujocoTaskConformance):
+class TestFruitPickPlaceConformance(MujocoTaskConformance):
     def make_task(self):
         from factr_mujoco_deformable.fruit import FruitPickPlaceTask
 
         return FruitPickPlaceTask(FruitPickPlaceConfig())
 
 
-class TestRollingDoughConformance(_MujocoTaskConformance):
+class TestRollingDoughConformance(MujocoTaskConformance):
     def make_task(self):
         from factr_mujoco_deformable.dough import RollingDoughTask
 
