@@ -58,15 +58,22 @@ class SimServer:
             if line.startswith("{"):
                 self.commands.append(json.loads(line))
 
-    def received(self, command: str, timeout_s: float = 5.0) -> list[dict]:
-        """The configuration commands of one kind the robot received so far (waits briefly for the first)."""
+    def received(self, command: str, after: int = 0, timeout_s: float = 5.0) -> list[dict]:
+        """The configuration commands of one kind the robot received beyond the first ``after`` of them.
+
+        Waits (up to ``timeout_s``) for at least one new one: the server's log is read by a thread, so a command
+        sent a moment ago may not be parsed yet, and on a shared server an older command must not stand in for it.
+        """
         deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            found = [c for c in self.commands if c["command"] == command]
-            if found:
+        while True:
+            found = [c for c in self.commands if c["command"] == command][after:]
+            if found or time.monotonic() >= deadline:
                 return found
             time.sleep(0.02)
-        return []
+
+    def count(self, command: str) -> int:
+        """How many configuration commands of one kind have been parsed so far."""
+        return sum(1 for c in self.commands if c["command"] == command)
 
     def stop(self) -> None:
         if self.proc.poll() is None:

@@ -92,10 +92,10 @@ def test_collision_thresholds_reach_the_robot(shared_sim_server):
 
     collision = CollisionConfig(lower_torque=[21, 22, 23, 24, 25, 26, 27], upper_torque=[51, 52, 53, 54, 55, 56, 57],
                                 lower_force=[11, 12, 13, 14, 15, 16], upper_force=[61, 62, 63, 64, 65, 66])
-    before = len(shared_sim_server.received("collision", timeout_s=0))
+    before = shared_sim_server.count("collision")
     with make_follower(collision=collision) as arm:
         arm.connect()
-        sent = shared_sim_server.received("collision")[before:]
+        sent = shared_sim_server.received("collision", after=before)
     assert sent, "no setCollisionBehavior reached the robot"
     assert sent[-1]["lower_torque"] == collision.lower_torque and sent[-1]["upper_torque"] == collision.upper_torque
     assert sent[-1]["lower_force"] == collision.lower_force and sent[-1]["upper_force"] == collision.upper_force
@@ -105,9 +105,10 @@ def test_flange_load_reaches_the_robot(shared_sim_server):
     from factr_franka.config import LoadConfig
 
     load = LoadConfig(mass=0.45, com=[0.0, 0.01, 0.06], inertia=[2e-3, 0, 0, 0, 2e-3, 0, 0, 0, 1e-3])
+    before = shared_sim_server.count("load")
     with make_follower(load=load) as arm:
         arm.connect()
-        sent = shared_sim_server.received("load")
+        sent = shared_sim_server.received("load", after=before)
     assert sent and sent[-1]["mass"] == 0.45
     assert sent[-1]["com"] == load.com and sent[-1]["inertia"] == load.inertia
     with make_follower(load=LoadConfig(mass=0.0)) as arm:  # leave the shared robot as the next test expects
@@ -116,6 +117,7 @@ def test_flange_load_reaches_the_robot(shared_sim_server):
 
 def test_joint_position_mode_uses_the_internal_impedance(shared_sim_server):
     stiffness = [2900.0, 2800, 2700, 2600, 2500, 2400, 2300]
+    before = shared_sim_server.count("joint_impedance")
     with make_follower(control_mode="position", internal_stiffness=stiffness) as arm:
         arm.connect()
         q0 = arm.read().q
@@ -124,7 +126,8 @@ def test_joint_position_mode_uses_the_internal_impedance(shared_sim_server):
         wait_robot_time(arm, 1.5)
         np.testing.assert_allclose(arm.read().q, target, atol=0.02)
         np.testing.assert_allclose(arm.commanded_torque, np.zeros(7))  # the robot closes the loop itself
-    assert shared_sim_server.received("joint_impedance")[-1]["K_theta"] == stiffness
+    sent = shared_sim_server.received("joint_impedance", after=before)
+    assert sent and sent[-1]["K_theta"] == stiffness
 
 
 def test_hold_brakes_to_where_the_reference_is(shared_sim_server):
