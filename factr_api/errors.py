@@ -42,3 +42,12 @@ class SafetyTrip(FactrError):
         self.reason = reason
         self.detail = detail
         super().__init__(f"safety stop ({reason}){': ' + detail if detail else ''}")
+
+
+class Stopped(FactrError):
+    """The person stopped a run (a signal such as SIGTERM, the soft e-stop, Ctrl-C). What was recorded is saved;
+    the stages after the stopped one do not run. Exits 128 + the signal's number, as a shell expects."""
+
+    def __init__(self, message: str, exit_code: int = 130):
+        self.exit_code = exit_code
+        super().__init__(message)

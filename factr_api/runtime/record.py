@@ -25,7 +25,7 @@ from factr_api.runtime.frames import frame_features
 from factr_api.runtime.live import live
 from factr_api.runtime.operator import sim_world_of
 from factr_api.runtime.recorder import LockstepRecorder, ThreadedRecorder
-from factr_api.runtime.setup import fault_estop, make_session, object_variants, report, reset_sim_episode, save_session
+from factr_api.runtime.setup import end_of_stage, make_session, object_variants, report, reset_sim_episode, save_session
 
 
 def open_writer(job, rig) -> DatasetWriter:
@@ -72,9 +72,7 @@ def run(job, registry, console, state) -> None:
     report(console, session, saved)
     console.print(f"dataset {job.record.root}: {writer.num_episodes} episodes, {writer.num_frames} frames "
                   f"({summary['kept']} recorded now, {summary['dropped']} dropped)")
-    trip = fault_estop(session)
-    if trip is not None:
-        raise trip
+    end_of_stage(session, job, "record", f"the {writer.num_episodes} finished episodes are saved in {job.record.root}")
 
 
 def _status(writer, job) -> str:

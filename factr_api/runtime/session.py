@@ -111,6 +111,7 @@ class TeleopSession:
             law = ControlLaw(arm.torque_terms, f.dof)
             self._arms.append(_ArmRuntime(arm, law, [is_feedback_term(t) for t in arm.torque_terms], sup))
         self.stop_requested = False
+        self.interrupted = False  # Ctrl-C ended a run: the whole job stops after its data is saved
         self.started = False
 
     @property
@@ -171,7 +172,7 @@ class TeleopSession:
                 self.tick()
         except KeyboardInterrupt:  # Ctrl-C is a way to stop, not a crash: safe, and the session record is kept
             self.shutdown()
-            self.stop_requested = True
+            self.stop_requested = self.interrupted = True
             return "interrupted"
         except BaseException:
             self.shutdown()

@@ -103,6 +103,30 @@ def report(console, session: TeleopSession, saved: Path) -> None:
     console.print(f"session record: {saved}")
 
 
+def end_of_stage(session: TeleopSession, job, stage: str, saved_what: str) -> None:
+    """Raise what ended a teleop or record stage early: a fault e-stop (`SafetyTrip`), or the person stopping
+    it (signal, e-stop key, Ctrl-C: `Stopped`, so a pipeline does not go on to train on a half-made dataset).
+    Called after everything is saved; `saved_what` tells the person what was kept."""
+    trip = fault_estop(session)
+    if trip is not None:
+        raise trip
+    reason = session.estop.reason if session.estop.triggered else ("Ctrl-C" if session.interrupted else "")
+    if not reason:
+        return
+    from factr_api.errors import Stopped
+
+    exit_code = 130
+    if reason.startswith("signal "):
+        import signal as _signal
+
+        signum = getattr(_signal, reason.split()[1], None)
+        exit_code = 128 + int(signum) if signum is not None else exit_code
+    stages = list(job.stages)
+    later = stages[stages.index(stage) + 1:] if stage in stages else []
+    skipped = f"; not run: {', '.join(later)}" if later else ""
+    raise Stopped(f"{stage} stopped by {reason}; {saved_what}{skipped}", exit_code=exit_code)
+
+
 def fault_estop(session: TeleopSession) -> FactrError | None:
     """A SafetyTrip when the session was e-stopped by a fault (not by the person), else None."""
     from factr_api.errors import SafetyTrip

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from factr_api.runtime.controls import KeyboardControls
 from factr_api.runtime.live import live
-from factr_api.runtime.setup import fault_estop, make_session, object_variants, report, reset_sim_episode, save_session
+from factr_api.runtime.setup import end_of_stage, make_session, object_variants, report, reset_sim_episode, save_session
 
 
 def run(job, registry, console, state) -> None:
@@ -38,6 +38,4 @@ def run(job, registry, console, state) -> None:
         for p in problems:
             console.print(f"[red]close:[/] {p}")
     report(console, session, saved)
-    trip = fault_estop(session)
-    if trip is not None:
-        raise trip
+    end_of_stage(session, job, "teleop", f"the session record is saved at {saved}")

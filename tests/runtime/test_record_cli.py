@@ -175,3 +175,37 @@ def test_a_fault_mid_recording_drops_only_that_episode(tmp_path):
     ds = DatasetReader(job.record.root)
     assert ds.num_episodes == 1 and ds.episodes[0]["length"] == 30
     assert len(list((job.record.root / "data").rglob("*.parquet"))) == 1
+
+
+def test_sigterm_during_a_record_then_train_pipeline_saves_the_data_and_stops_the_pipeline(tmp_path):
+    """A polite kill is a stop: the finished episodes stay, the arms end safe, and train never starts on them."""
+    cfg = _config(tmp_path)
+    with cfg.open("a") as f:
+        f.write("train: {policy: {type: act, preset: cpu, use_force: false}, steps: 5, batch_size: 2}\n")
+    root = tmp_path / "ds"
+    factr = Path(sys.executable).parent / "factr"
+    proc = subprocess.Popen([str(factr), "compose", str(cfg), "--set", "job=[record, train]",
+                             "--set", "record.episodes=1000"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline:
+            info = root / "meta" / "info.json"
+            if info.exists() and json.loads(info.read_text())["total_episodes"] >= 2:
+                break
+            time.sleep(0.05)
+        else:
+            pytest.fail("the recording never committed two episodes")
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 128 + signal.SIGTERM, out
+    assert "record stopped by signal SIGTERM" in out and "not run: train" in out, out
+    assert "Traceback" not in out
+    n = DatasetReader(root).num_episodes
+    assert n >= 2 and all(e["length"] == 30 for e in DatasetReader(root).episodes)
+    session = json.loads((tmp_path / "run" / "record_session.json").read_text())
+    assert session["record"]["kept"] == n
+    assert not list((tmp_path / "run").rglob("*.pt")), "train ran after the stop"
