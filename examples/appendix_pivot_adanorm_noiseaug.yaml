@@ -11,9 +11,9 @@ title: "Pivot in simulation: FACTR vs AdaNorm vs NoiseAug"
 output_dir: runs/appendix_pivot
 
 # The simulated leader runs in `kinematic` mode: it reads exactly the operator's targets while the FACTR control
-# law still runs on it (its torques are logged). In this snapshot the `dynamic` leader (servo dynamics + the
-# operator's spring-damper hand) does not complete the scripted demonstrations; switch back to
-# `mode: dynamic` (arms.N.leader.mode) once it does.
+# law still runs on it (its torques are logged); docs/RESULTS.md was measured this way. `mode: dynamic` (servo
+# dynamics + the operator's spring-damper hand, so force feedback pushes back) also records pivot demonstrations,
+# but only about half of the scripted attempts succeed (16 of 32 in the quickstart) and recording takes longer.
 base:
   seed: 0
   task: {type: pivot}

@@ -12,21 +12,22 @@ title: "Box lift in simulation: ACT (Vision-Only) vs ACT (Vision+Force) vs FACTR
 output_dir: runs/experiment_box_lift
 expert: true
 
-# The simulated leader runs in `kinematic` mode: it reads exactly the operator's targets while the FACTR control
-# law still runs on it (its torques are logged). In this snapshot the `dynamic` leader (servo dynamics + the
-# operator's spring-damper hand) does not complete the scripted demonstrations; switch back to
-# `mode: dynamic` (arms.N.leader.mode) once it does.
+# The simulated leaders run in `dynamic` mode: servo dynamics and the operator's spring-damper hand, so the force
+# feedback term (mu_f = 0.3) really pushes back on the scripted operator while the demonstrations are recorded.
+# (`mode: kinematic`, where a leader reads exactly the operator's targets, does not complete these demonstrations:
+# the first targets are over 1 rad from the start pose and the supervisor's slow start-up alignment puts the
+# time-based script out of step.)
 base:
   seed: 0
   task: {type: box_lift}
   arms:
     - name: left
-      leader: {type: sim, mode: kinematic}
+      leader: {type: sim, mode: dynamic}
       follower: {type: mujoco, arm: panda}
       torque_terms: [{type: gravity}, {type: null_space}, {type: force_feedback}, {type: friction},
                      {type: joint_limits}]
     - name: right
-      leader: {type: sim, mode: kinematic}
+      leader: {type: sim, mode: dynamic}
       follower: {type: mujoco, arm: panda}
       torque_terms: [{type: gravity}, {type: null_space}, {type: force_feedback}, {type: friction},
                      {type: joint_limits}]

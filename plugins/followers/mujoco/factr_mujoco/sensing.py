@@ -41,9 +41,12 @@ def contact_joint_torques_by_contact(model, data, body_arm: np.ndarray, arm_dofs
         con = data.contact[i]
         if con.efc_address < 0:  # excluded or inactive contact: no force
             continue
-        b1 = model.geom_bodyid[con.geom1]
-        b2 = model.geom_bodyid[con.geom2]
-        a1, a2 = body_arm[b1], body_arm[b2]
+        # A side that is a flex (dough, fruit skin) has geom -1: never part of an arm (indexing with -1 would
+        # silently take the last geom's body).
+        b1 = model.geom_bodyid[con.geom1] if con.geom1 >= 0 else -1
+        b2 = model.geom_bodyid[con.geom2] if con.geom2 >= 0 else -1
+        a1 = body_arm[b1] if b1 >= 0 else -1
+        a2 = body_arm[b2] if b2 >= 0 else -1
         if a1 == a2:
             continue  # not an arm contact, or internal to one arm
         mujoco.mj_contactForce(model, data, i, wrench)

@@ -173,3 +173,21 @@ def test_perturbation_restarts_the_count_and_the_expert_rolls_it_again():
     r = run_expert_episode(world, task, 0, task.default_variant(), max_duration_s=12.0, on_tick=perturb_once)
     assert knocked["roll_time"] > 0.5 and knocked["after"] == 0.0
     assert r.success and r.duration_s > 5.0
+
+
+def test_flex_contact_torque_per_contact_matches_the_vectorised_sum():
+    """Pressing the dough makes flex contacts (geom -1 on the dough's side). The per-contact definition of the
+    contact torque (mj_contactForce + mj_jac) must agree with the constraint-row sum the follower reads for them
+    too, so the fast path's claim holds for the deformable tasks."""
+    from factr_mujoco.sensing import contact_joint_torques, contact_joint_torques_by_contact
+
+    task, world = dough(roll_s=1.0)
+    task.reset(world, np.random.default_rng(0), task.default_variant())
+    press_on_top(task, world, 0.004)
+    run(task, world, 0.5)
+    m, d = world.model, world.data
+    assert any(min(d.contact[i].geom) < 0 for i in range(d.ncon)), "no flex contact in this scene"
+    fast = contact_joint_torques(m, d, world._arm_dofs)[0]
+    slow = contact_joint_torques_by_contact(m, d, world._body_arm, world._arm_dofs)[0]
+    assert np.abs(fast).max() > 0.5
+    np.testing.assert_allclose(slow, fast, atol=1e-6)
