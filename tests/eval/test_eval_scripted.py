@@ -116,3 +116,19 @@ def test_the_tasks_expert_as_a_policy_is_deterministic(tmp_path, reg):
     b, _ = run(job, reg, lambda task: ScriptedExpertPolicy(task), tmp_path / "e2")
     ea, eb = a.objects[0].episodes[0], b.objects[0].episodes[0]
     assert (ea.success, ea.duration_s, ea.time_to_success_s) == (eb.success, eb.duration_s, eb.time_to_success_s)
+
+
+def test_box_lift_expert_lifts_through_the_eval_safety_path(tmp_path, reg):
+    """Two arms, the supervisors and the bimanual collision filter between the expert and the followers: its
+    first targets are where the arms stand (no start-up alignment) and its phases wait for the real hands, so
+    the reference row of a box-lift report is not a row of failures."""
+    data = {"job": "eval", "seed": 0, "output_dir": str(tmp_path), "task": {"type": "box_lift"},
+            "arms": [{"name": "left", "follower": {"type": "mujoco", "arm": "panda"}},
+                     {"name": "right", "follower": {"type": "mujoco", "arm": "panda"}}],
+            "eval": {"checkpoint": "unused.pt", "object_sets": ["train"], "episodes": 1, "plot_episodes": []}}
+    results, _ = run(validate_job(data, reg), reg, lambda task: ScriptedExpertPolicy(task), tmp_path / "b")
+    assert [(o.name, o.successes) for o in results.objects] == [("cardboard_box", 1), ("blue_box", 1)]
+    for o in results.objects:
+        ep = o.episodes[0]
+        assert "startup_gate" not in ep.safety_events, ep.safety_events
+        assert ep.time_to_success_s < 10.0

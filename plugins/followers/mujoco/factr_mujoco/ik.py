@@ -19,15 +19,14 @@ def down_rotation(yaw: float = 0.0) -> np.ndarray:
 def rotation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
     """Axis-angle vector (world frame) rotating `current` onto `target`."""
     r = target @ current.T
+    skew = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])  # 2 sin(angle) axis
     angle = np.arccos(np.clip((np.trace(r) - 1) / 2, -1.0, 1.0))
-    if angle < 1e-9:
-        return np.zeros(3)
-    axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    n = np.linalg.norm(axis)
-    if n < 1e-9:  # 180 degrees: any perpendicular axis
-        w, v = np.linalg.eigh(r + np.eye(3))
-        return np.pi * v[:, -1]
-    return axis / n * angle
+    if angle < 1e-4:  # (nearly) aligned: sin(angle) ~ angle; a tiny skew part must not read as half a turn
+        return skew / 2.0
+    if np.pi - angle > 1e-4:
+        return skew / (2.0 * np.sin(angle)) * angle
+    w, v = np.linalg.eigh(r + np.eye(3))  # half a turn: the axis is the eigenvector of eigenvalue 2
+    return np.pi * v[:, -1]
 
 
 class ArmIK:

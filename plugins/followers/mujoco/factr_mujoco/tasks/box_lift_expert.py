@@ -17,6 +17,9 @@ DEPTH_GAIN = 0.002  # m per N·s
 DEPTH_RANGE = (0.005, 0.04)  # m the commanded hand face lies inside the box face
 LIFT = 0.15  # m
 UP = np.array([0.0, 0.0, 1.0])
+TURN_SPEED = 1.0  # rad/s the hands turn from the start pose to face the box
+FREE_TCP_TOL = 0.03  # m: in free motion the next phase waits until the real hands are this close ...
+MAX_WAIT_S = 2.0  # ... or this long after the commanded points arrived (a hand resting on the table stays short)
 
 
 class BoxLiftExpert(ScriptedExpert):
@@ -33,11 +36,15 @@ class BoxLiftExpert(ScriptedExpert):
             n = sign * np.array([-np.sin(yaw), np.cos(yaw), 0.0])  # outward normal of that face
             self.normals.append(n)
             # tool x along the face normal: the hand's flat side faces the box
-            self.movers.append(CartesianMover(world, i, down_rotation(yaw + sign * np.pi / 2), speed=0.25))
+            # the hands turn there on the way (not at once): a jump would be slowed by the safety path's start-up
+            # alignment while the phases below ran on
+            self.movers.append(CartesianMover(world, i, down_rotation(yaw + sign * np.pi / 2), speed=0.25,
+                                              turn_speed=TURN_SPEED))
         self.start = pos.copy()
         self.phase = "above"
         self.t_phase = 0.0
         self.t_last = None
+        self.t_commanded = None  # when the commanded points of a free-motion phase arrived
         self.depths = [0.015] * len(self.movers)
 
     def _targets(self, world, offset: float, lift: float) -> list[np.ndarray]:
@@ -72,12 +79,23 @@ class BoxLiftExpert(ScriptedExpert):
         speeds = {"above": 0.3, "beside": 0.2, "squeeze": 0.05, "lift": 0.08}
         free = [f < 0.5 for f in forces]
         qs = [m.step(g, t, speeds[self.phase], p, c) for m, g, p, c in zip(self.movers, goals, pushes, free)]
-        if all(m.at(g, 0.003) for m, g in zip(self.movers, goals)) and self.phase != "lift":
+        # In free motion the next phase also waits for the real hands (the leaders or the safety path may lag the
+        # commanded points); once squeezing, the hands stop at the box by design, so only the commanded points count.
+        commanded = all(m.at(g, 0.003) for m, g in zip(self.movers, goals))
+        if self.phase in ("above", "beside") and commanded:
+            if self.t_commanded is None:
+                self.t_commanded = t
+            real = all(np.linalg.norm(m.tcp() - g) < FREE_TCP_TOL for m, g in zip(self.movers, goals))
+            reached = real or t - self.t_commanded >= MAX_WAIT_S
+        else:
+            reached = commanded
+        if reached and self.phase != "lift":
             if self.phase == "squeeze" and t - self.t_phase < 0.3:
                 pass  # let the squeeze force build before lifting
             else:
                 self.phase = {"above": "beside", "beside": "squeeze", "squeeze": "lift"}[self.phase]
                 self.t_phase = t
-        elif self.phase == "squeeze" and not all(m.at(g, 0.003) for m, g in zip(self.movers, goals)):
+                self.t_commanded = None
+        elif self.phase == "squeeze" and not commanded:
             self.t_phase = t
         return np.concatenate(qs), np.ones(len(qs))

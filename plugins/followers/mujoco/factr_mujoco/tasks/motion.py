@@ -19,16 +19,27 @@ SERVO_LIMIT = 0.08  # m
 
 class CartesianMover:
     """Moves a commanded TCP point toward a goal no faster than `speed` (m/s) and solves IK for it, warm-started
-    from its own last solution so the joint targets are smooth."""
+    from its own last solution so the joint targets are smooth.
 
-    def __init__(self, world, arm_index: int, rotation: np.ndarray, speed: float = 0.25):
+    The hand's orientation is `rotation` from the first step, unless `turn_speed` (rad/s) is given: then it turns
+    from where the hand points now to `rotation` no faster than that, as a person would. Without it a hand that
+    starts far from `rotation` is asked to jump (over 1 rad of wrist at once), which a teleop or eval safety path
+    answers with its slow start-up alignment while the script runs on ahead."""
+
+    def __init__(self, world, arm_index: int, rotation: np.ndarray, speed: float = 0.25,
+                 turn_speed: float | None = None):
         self.ik = ArmIK(world, arm_index)
         self.arm = world.arm(arm_index)
-        self.rotation = rotation
+        self.goal_rotation = np.asarray(rotation, float)
+        self.turn_speed = turn_speed
         self.speed = speed
         self.q = self.arm.q()
-        self.point, _ = self.ik.fk(self.q)
-        self.q = self.ik.solve(self.q, self.point, rotation, iters=200)
+        self.point, now = self.ik.fk(self.q)
+        if turn_speed is not None:
+            self.rotation = now  # the arm is there already: the first target is exactly where it stands
+        else:
+            self.rotation = self.goal_rotation
+            self.q = self.ik.solve(self.q, self.point, self.rotation, iters=200)
         self.offset = np.zeros(3)
         self.t = None
 
@@ -40,6 +51,8 @@ class CartesianMover:
         dist = np.linalg.norm(delta)
         reach = (speed or self.speed) * dt
         self.point = self.point + (delta if dist <= reach else delta * (reach / dist))
+        if self.turn_speed is not None:
+            self.rotation = turn_toward(self.rotation, self.goal_rotation, self.turn_speed * dt)
         error = self.point - self.tcp()
         push = np.zeros(3) if push is None else np.asarray(push, float)
         norm = np.linalg.norm(push)
@@ -51,7 +64,11 @@ class CartesianMover:
         return self.q
 
     def at(self, goal, tol: float = 0.005) -> bool:
-        return np.linalg.norm(np.asarray(goal) - self.point) < tol
+        """The commanded point is at `goal` and the commanded hand has finished turning."""
+        return np.linalg.norm(np.asarray(goal) - self.point) < tol and self.turned()
+
+    def turned(self, tol: float = 1e-3) -> bool:
+        return rotation_angle(self.rotation.T @ self.goal_rotation) < tol
 
     def arrived(self, goal, tol: float = 0.005, tcp_tol: float = 0.008) -> bool:
         """The commanded point is at `goal` and the real TCP has caught up."""
@@ -59,3 +76,28 @@ class CartesianMover:
 
     def tcp(self) -> np.ndarray:
         return self.arm.world.data.site_xpos[self.arm.tcp_site].copy()
+
+
+def rotation_angle(rotation: np.ndarray) -> float:
+    """The angle (rad) of a rotation matrix."""
+    return float(np.arccos(np.clip((np.trace(rotation) - 1.0) / 2.0, -1.0, 1.0)))
+
+
+def turn_toward(current: np.ndarray, goal: np.ndarray, max_angle: float) -> np.ndarray:
+    """`current` turned toward `goal` about their common axis by at most `max_angle` rad (the goal itself when
+    closer). Rodrigues' formula on the relative rotation."""
+    relative = current.T @ goal
+    angle = rotation_angle(relative)
+    if angle <= max_angle or angle < 1e-9:
+        return goal.copy()
+    if np.pi - angle < 1e-6:  # half a turn: the axis is the eigenvector of the symmetric part
+        axis = np.sqrt(np.clip((np.diag(relative) + 1.0) / 2.0, 0.0, None))
+        i = int(np.argmax(axis))
+        axis = (relative[:, i] + np.eye(3)[:, i]) / (2.0 * axis[i])
+    else:
+        axis = np.array([relative[2, 1] - relative[1, 2], relative[0, 2] - relative[2, 0],
+                         relative[1, 0] - relative[0, 1]]) / (2.0 * np.sin(angle))
+    axis = axis / np.linalg.norm(axis)
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    step = np.eye(3) + np.sin(max_angle) * k + (1.0 - np.cos(max_angle)) * (k @ k)
+    return current @ step
