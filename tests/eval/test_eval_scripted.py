@@ -118,17 +118,32 @@ def test_the_tasks_expert_as_a_policy_is_deterministic(tmp_path, reg):
     assert (ea.success, ea.duration_s, ea.time_to_success_s) == (eb.success, eb.duration_s, eb.time_to_success_s)
 
 
+def box_lift_job(tmp_path, reg, **eval_fields):
+    data = {"job": "eval", "seed": 0, "output_dir": str(tmp_path), "task": {"type": "box_lift"},
+            "arms": [{"name": "left", "follower": {"type": "mujoco", "arm": "panda"}},
+                     {"name": "right", "follower": {"type": "mujoco", "arm": "panda"}}],
+            "eval": {"checkpoint": "unused.pt", "object_sets": ["train"], "episodes": 1, "plot_episodes": [],
+                     **eval_fields}}
+    return validate_job(data, reg)
+
+
 def test_box_lift_expert_lifts_through_the_eval_safety_path(tmp_path, reg):
     """Two arms, the supervisors and the bimanual collision filter between the expert and the followers: its
     first targets are where the arms stand (no start-up alignment) and its phases wait for the real hands, so
     the reference row of a box-lift report is not a row of failures."""
-    data = {"job": "eval", "seed": 0, "output_dir": str(tmp_path), "task": {"type": "box_lift"},
-            "arms": [{"name": "left", "follower": {"type": "mujoco", "arm": "panda"}},
-                     {"name": "right", "follower": {"type": "mujoco", "arm": "panda"}}],
-            "eval": {"checkpoint": "unused.pt", "object_sets": ["train"], "episodes": 1, "plot_episodes": []}}
-    results, _ = run(validate_job(data, reg), reg, lambda task: ScriptedExpertPolicy(task), tmp_path / "b")
+    results, _ = run(box_lift_job(tmp_path, reg), reg, lambda task: ScriptedExpertPolicy(task), tmp_path / "b")
     assert [(o.name, o.successes) for o in results.objects] == [("cardboard_box", 1), ("blue_box", 1)]
     for o in results.objects:
         ep = o.episodes[0]
         assert "startup_gate" not in ep.safety_events, ep.safety_events
         assert ep.time_to_success_s < 10.0
+
+
+def test_box_lift_expert_grasps_again_after_the_knock_down(tmp_path, reg):
+    """The paper's recovery protocol on the reference row: the box is put back on the table at a new spot after
+    the first lift; the expert notices its hands are empty and lifts it again."""
+    job = box_lift_job(tmp_path, reg, objects_per_set=1, recovery=True)
+    results, _ = run(job, reg, lambda task: ScriptedExpertPolicy(task), tmp_path / "r")
+    ep = results.objects[0].episodes[0]
+    assert ep.success and ep.recovery_success is True, ep
+    assert ep.duration_s > ep.time_to_success_s + 2.0  # a second grasp and a second 2 s hold

@@ -19,6 +19,8 @@ LIFT = 0.15  # m
 UP = np.array([0.0, 0.0, 1.0])
 TURN_SPEED = 1.0  # rad/s the hands turn from the start pose to face the box
 FREE_TCP_TOL = 0.03  # m: in free motion the next phase waits until the real hands are this close ...
+LOST_S = 0.5  # s the box has been away from where the lifting hands hold it: dropped or knocked away; start over
+LOST_DISTANCE = 0.05  # m between the box and where it would be in the hands
 MAX_WAIT_S = 2.0  # ... or this long after the commanded points arrived (a hand resting on the table stays short)
 
 
@@ -45,6 +47,8 @@ class BoxLiftExpert(ScriptedExpert):
         self.t_phase = 0.0
         self.t_last = None
         self.t_commanded = None  # when the commanded points of a free-motion phase arrived
+        self.lift_start_z = 0.0
+        self.t_lost = None  # since when the box has not been where the lifting hands would hold it
         self.depths = [0.015] * len(self.movers)
 
     def _targets(self, world, offset: float, lift: float) -> list[np.ndarray]:
@@ -58,10 +62,25 @@ class BoxLiftExpert(ScriptedExpert):
             out.append(np.array([face[0], face[1], tcp_z + lift]) + n * (arm.palm_half + offset))
         return out
 
+    def _box_lost(self, world) -> bool:
+        """The box is not where the hands carry it: below the commanded lift height by more than the tolerance
+        (it fell, or was put back on the table), or moved sideways out of the grasp."""
+        lifted = np.clip(np.mean([m.point[2] for m in self.movers]) - self.lift_start_z, 0.0, LIFT)
+        expected = self.start + UP * lifted
+        pos, _ = world.object_pose()
+        return bool(np.linalg.norm(pos - expected) > LOST_DISTANCE)
+
     def action(self, world, t: float):
         dt = 0.0 if self.t_last is None else t - self.t_last
         self.t_last = t
         forces = [world.contact_force_between("object", m.arm) for m in self.movers]
+        if self.phase == "lift" and self._box_lost(world):
+            self.t_lost = t if self.t_lost is None else self.t_lost
+            if t - self.t_lost >= LOST_S:  # as a person would: look where the box is now and grasp it again
+                self.reset(world)
+                self.t_last = t
+        else:
+            self.t_lost = None
         if self.phase in ("squeeze", "lift"):
             self.depths = [float(np.clip(dep + DEPTH_GAIN * (SQUEEZE_FORCE - f) * dt, *DEPTH_RANGE))
                            for dep, f in zip(self.depths, forces)]
@@ -96,6 +115,8 @@ class BoxLiftExpert(ScriptedExpert):
                 self.phase = {"above": "beside", "beside": "squeeze", "squeeze": "lift"}[self.phase]
                 self.t_phase = t
                 self.t_commanded = None
+                if self.phase == "lift":
+                    self.lift_start_z = float(np.mean([m.point[2] for m in self.movers]))
         elif self.phase == "squeeze" and not commanded:
             self.t_phase = t
         return np.concatenate(qs), np.ones(len(qs))
