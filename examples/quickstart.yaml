@@ -18,8 +18,6 @@
 # the dynamic leader succeeded and were kept; the policy then pivoted 0 of 2 training-block and 0 of 2 unseen-block
 # episodes (with `mode: kinematic` demonstrations the same run gave 1 of 2 and 2 of 2). With so few trials expect
 # anything from 0 to 2 of 2; the paper's comparison is examples/experiment_pivot.yaml (results: docs/RESULTS.md).
-# On a 2-core machine that is busy with other work, run it with OMP_NUM_THREADS=1 (torch's thread pool
-# oversubscribes loaded cores and training slows several-fold).
 job: [record, train, eval]
 seed: 0
 output_dir: runs/quickstart
@@ -66,6 +64,9 @@ train:
     operator: {type: blur, space: latent}
     scheduler: {type: linear, sigma0: 5.0, warmup_steps: 100}
   steps: 2000
+  # one torch thread: on 2 cores shared with rendering or other work, torch's default pool (one per core)
+  # oversubscribes them and training runs several times slower
+  threads: 1
   batch_size: 32
   warmup_steps: 50
   val_fraction: 0.0

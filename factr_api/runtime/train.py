@@ -28,10 +28,22 @@ def run(job, registry, console, state: dict) -> None:
     output = Path(job.train.output) if job.train.output is not None else Path(job.output_dir) / "train"
     resolved = job.model_copy(update={"train": job.train.model_copy(update={"dataset": dataset, "output": output})})
     policy_cls = registry.get("policy", job.train.policy.type, "train.policy").cls
+    if job.train.threads is not None:
+        _limit_torch_threads(job.train.threads)
     with _progress(console) as progress:
         checkpoint = policy_cls.train(resolved, registry, progress)
     state["checkpoint"] = str(checkpoint)
     console.print(f"checkpoint: {checkpoint}")
+
+
+def _limit_torch_threads(threads: int) -> None:
+    """On shared CPUs torch's one-thread-per-core pool oversubscribes cores other work holds (a 2-core machine
+    with a simulation running trains ~10x slower); a policy plugin without torch simply does not need it."""
+    try:
+        import torch
+    except ImportError:
+        return
+    torch.set_num_threads(threads)
 
 
 class _progress:

@@ -27,8 +27,12 @@ def mini_run(tmp_path_factory):
     """The quickstart, shrunk: one 1 s demonstration, two gradient steps, one 0.5 s episode per object."""
     import os
 
+    import torch
+
     os.environ.setdefault("MUJOCO_GL", "egl")
     out = tmp_path_factory.mktemp("quickstart") / "qs"
+    threads_before = torch.get_num_threads()
+    torch.set_num_threads(2)  # so the quickstart's `train.threads: 1` has something to change
     code = main(["compose", QUICKSTART,
                  "--set", f"output_dir={out}", "--set", f"record.root={out / 'data'}",
                  "--set", "record.episodes=1", "--set", "record.episode_time_s=1.0",
@@ -36,12 +40,15 @@ def mini_run(tmp_path_factory):
                  "--set", "train.steps=2", "--set", "train.batch_size=4", "--set", "train.warmup_steps=1",
                  "--set", "train.curriculum.scheduler.warmup_steps=1",
                  "--set", "eval.episode_time_s=0.5", "--set", "eval.episodes=1"])
-    return code, out
+    threads_after = torch.get_num_threads()
+    torch.set_num_threads(threads_before)
+    return code, out, threads_after
 
 
 def test_miniature_pipeline(mini_run, capsys):
-    code, out = mini_run
+    code, out, threads = mini_run
     assert code == 0
+    assert threads == 1  # train.threads reached torch
     results = json.loads((out / "eval" / "results.json").read_text())
     assert results["task"] == "pivot" and results["label"] == "FACTR (quickstart)"
     assert [(o["set"], o["trials"]) for o in results["objects"]] == [("train", 1), ("test", 1)]
@@ -59,7 +66,7 @@ def test_miniature_pipeline(mini_run, capsys):
 
 
 def test_eval_refuses_a_checkpoint_of_another_task(mini_run, tmp_path, capsys):
-    code, out = mini_run
+    code, out, _ = mini_run
     assert code == 0
     # the same checkpoint, saying it was trained on box_lift data
     import torch

@@ -47,6 +47,9 @@ def build(slots):
         val_fraction: float = Field(0.1, ge=0, lt=1)
         num_workers: int = Field(0, ge=0)
         device: str = Field("cpu", description="cpu, cuda, cuda:N")
+        threads: Optional[int] = Field(
+            None, ge=1, description="CPU threads for torch (torch.set_num_threads); null: torch's default, one per "
+                                    "core. 1 is several times faster on a machine busy with other work")
         log_every: int = Field(50, ge=1)
         checkpoint_every: int = Field(1000, ge=1)
         augmentation: AugmentationConfig = AugmentationConfig()
