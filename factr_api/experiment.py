@@ -292,7 +292,7 @@ class Experiment:
             for kind in [kinds] if isinstance(kinds, str) else kinds:
                 sections.append(self._table(kind, res, learned))
                 sections.append("")
-        lines = [f"Command: `{' '.join([sys.executable.split('/')[-1]] + sys.argv)}`", "",
+        lines = [f"Command: `{_command_line()}`", "",
                  f"Experiment file: `{self.path}`; preset: `{self.preset}`; seed: {self.base.get('seed', 0)}; "
                  f"output: `{self.out}`. Machine: {platform.machine()}, {os.cpu_count()} CPU(s), "
                  f"Python {platform.python_version()}.", ""]
@@ -309,6 +309,16 @@ class Experiment:
              "results": {k: [str(p) for p in v] for k, v in paths.items()}}, indent=2) + "\n")
         console.print(f"[bold green]report:[/] {report}")
         return report
+
+
+def _command_line() -> str:
+    """How this run was started, as one could type it again: `factr ...` for the console script, `python
+    script ...` otherwise; arguments quoted where the shell needs it (labels have spaces and commas)."""
+    import shlex
+
+    program, args = sys.argv[0], sys.argv[1:]
+    head = ["factr"] if Path(program).name == "factr" else ["python", program]
+    return shlex.join(head + args)
 
 
 def is_experiment(data: dict) -> bool:

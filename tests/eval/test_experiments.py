@@ -61,3 +61,17 @@ def test_method_filter(tmp_path):
     assert [m["label"] for m in exp.methods] == ["FACTR"]
     with pytest.raises(ConfigError, match="no method"):
         runner.Experiment(path, "cpu", [], str(tmp_path), only=["ACT"])
+
+
+def test_the_report_quotes_a_command_that_can_be_typed_again(monkeypatch):
+    import shlex
+
+    from factr_api.experiment import _command_line
+
+    monkeypatch.setattr("sys.argv", ["/venv/bin/factr", "experiment", "examples/experiment_pivot.yaml",
+                                     "--methods", "ACT (Vision+Force),FACTR"])
+    line = _command_line()
+    assert line.startswith("factr experiment ")
+    assert shlex.split(line)[-1] == "ACT (Vision+Force),FACTR"  # one argument, as typed
+    monkeypatch.setattr("sys.argv", ["analysis/run_experiment.py", "x.yaml"])
+    assert _command_line() == "python analysis/run_experiment.py x.yaml"
