@@ -45,6 +45,9 @@ def _overrides(mapping: dict) -> list[str]:
     return [f"{key}={json.dumps(value)}" for key, value in (mapping or {}).items()]
 
 
+RUN_ONLY_TRAIN_FIELDS = ("threads", "num_workers", "log_every", "tensorboard")
+
+
 def _fingerprint(job, stage: str) -> str:
     """What a stage's result depends on (its job minus where outputs go), hashed: a rerun reuses a result
     only when nothing that shaped it changed."""
@@ -58,6 +61,10 @@ def _fingerprint(job, stage: str) -> str:
     for section in ("train", "eval"):
         if isinstance(data.get(section), dict):
             data[section].pop("output", None)
+    # how a stage runs, not what it computes: a new such setting must not invalidate finished work
+    for key in RUN_ONLY_TRAIN_FIELDS:
+        if isinstance(data.get("train"), dict):
+            data["train"].pop(key, None)
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
 

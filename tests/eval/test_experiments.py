@@ -75,3 +75,17 @@ def test_the_report_quotes_a_command_that_can_be_typed_again(monkeypatch):
     assert shlex.split(line)[-1] == "ACT (Vision+Force),FACTR"  # one argument, as typed
     monkeypatch.setattr("sys.argv", ["analysis/run_experiment.py", "x.yaml"])
     assert _command_line() == "python analysis/run_experiment.py x.yaml"
+
+
+def test_a_rerun_reuses_work_unless_something_that_shapes_it_changed(tmp_path):
+    from factr_api.cli.common import registry
+
+    def fingerprint(*extra):
+        exp = runner.Experiment(str(ROOT / "examples" / "experiment_pivot.yaml"), "cpu", list(extra), str(tmp_path))
+        exp.registry = registry()
+        return runner._fingerprint(exp.job("train", exp.methods[-1]), "train")
+
+    plain = fingerprint()
+    assert fingerprint("base.train.threads=1", "base.train.log_every=7") == plain  # how it runs, not what
+    assert fingerprint("base.train.steps=1600") != plain
+    assert fingerprint("base.train.lr=1e-4") != plain
