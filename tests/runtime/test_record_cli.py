@@ -85,6 +85,17 @@ def test_unwritable_root_fails_before_the_session_starts(tmp_path, capsys):
     assert not (tmp_path / "run" / "record_session.json").exists()
 
 
+def wait_for_committed_episodes(root: Path, count: int, timeout_s: float = 90.0) -> None:
+    """Until a recording in another process has committed `count` episodes (its metadata says so)."""
+    deadline = time.monotonic() + timeout_s
+    info = root / "meta" / "info.json"
+    while time.monotonic() < deadline:
+        if info.exists() and json.loads(info.read_text())["total_episodes"] >= count:
+            return
+        time.sleep(0.05)
+    pytest.fail(f"the recording never committed {count} episodes")
+
+
 def test_sigkill_during_recording_keeps_committed_episodes_and_resumes(tmp_path):
     cfg = _config(tmp_path)
     root = tmp_path / "ds"
@@ -92,14 +103,7 @@ def test_sigkill_during_recording_keeps_committed_episodes_and_resumes(tmp_path)
     proc = subprocess.Popen([str(factr), "compose", str(cfg), "--set", "record.episodes=1000"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        deadline = time.monotonic() + 90
-        while time.monotonic() < deadline:
-            info = root / "meta" / "info.json"
-            if info.exists() and json.loads(info.read_text())["total_episodes"] >= 2:
-                break
-            time.sleep(0.05)
-        else:
-            pytest.fail("the recording never committed two episodes")
+        wait_for_committed_episodes(root, 2)
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
     finally:
@@ -188,14 +192,7 @@ def test_sigterm_during_a_record_then_train_pipeline_saves_the_data_and_stops_th
                              "--set", "record.episodes=1000"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        deadline = time.monotonic() + 90
-        while time.monotonic() < deadline:
-            info = root / "meta" / "info.json"
-            if info.exists() and json.loads(info.read_text())["total_episodes"] >= 2:
-                break
-            time.sleep(0.05)
-        else:
-            pytest.fail("the recording never committed two episodes")
+        wait_for_committed_episodes(root, 2)
         proc.send_signal(signal.SIGTERM)
         out, _ = proc.communicate(timeout=60)
     finally:
