@@ -17,7 +17,8 @@
 # machine (shared with another job, OMP_NUM_THREADS=1): 9 minutes end to end; 16 of 32 scripted attempts through
 # the dynamic leader succeeded and were kept; the policy then pivoted 0 of 2 training-block and 0 of 2 unseen-block
 # episodes (with `mode: kinematic` demonstrations the same run gave 1 of 2 and 2 of 2). With so few trials expect
-# anything from 0 to 2 of 2; the paper's comparison is examples/experiment_pivot.yaml (results: docs/RESULTS.md).
+# anything from 0 to 2 of 2 (session 2, with `train.threads: 1` and a busier machine: 11 minutes, the same counts);
+# the paper's comparison is examples/experiment_pivot.yaml (results: docs/RESULTS.md).
 job: [record, train, eval]
 seed: 0
 output_dir: runs/quickstart
