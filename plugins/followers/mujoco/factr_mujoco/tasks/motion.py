@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from factr_mujoco.ik import ArmIK
+from factr_mujoco.ik import ArmIK, rotation_error
 
 SERVO_GAIN = 2.0  # 1/s: the correction closes a TCP error in about half a second
 SERVO_LIMIT = 0.08  # m
@@ -85,19 +85,12 @@ def rotation_angle(rotation: np.ndarray) -> float:
 
 def turn_toward(current: np.ndarray, goal: np.ndarray, max_angle: float) -> np.ndarray:
     """`current` turned toward `goal` about their common axis by at most `max_angle` rad (the goal itself when
-    closer). Rodrigues' formula on the relative rotation."""
-    relative = current.T @ goal
-    angle = rotation_angle(relative)
-    if angle <= max_angle or angle < 1e-9:
+    closer): the IK's own axis-angle error, shortened, applied with Rodrigues' formula."""
+    error = rotation_error(current, goal)  # world frame: rotates current onto goal
+    angle = float(np.linalg.norm(error))
+    if angle <= max_angle:
         return goal.copy()
-    if np.pi - angle < 1e-6:  # half a turn: the axis is the eigenvector of the symmetric part
-        axis = np.sqrt(np.clip((np.diag(relative) + 1.0) / 2.0, 0.0, None))
-        i = int(np.argmax(axis))
-        axis = (relative[:, i] + np.eye(3)[:, i]) / (2.0 * axis[i])
-    else:
-        axis = np.array([relative[2, 1] - relative[1, 2], relative[0, 2] - relative[2, 0],
-                         relative[1, 0] - relative[0, 1]]) / (2.0 * np.sin(angle))
-    axis = axis / np.linalg.norm(axis)
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    x, y, z = error / angle
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
     step = np.eye(3) + np.sin(max_angle) * k + (1.0 - np.cos(max_angle)) * (k @ k)
-    return current @ step
+    return step @ current
