@@ -18,21 +18,37 @@ from factr_api.report.plots import load_trace
 from factr_api.report.results import EvalResults
 
 
-def episode_attention(trace: dict, contact_nm: float = 5.0) -> Optional[tuple[float, float]]:
-    """(mean alpha_F without contact, with contact) of one trace; NaN for a phase that never occurs; None when
-    the trace has no attention (a vision-only policy, a scripted expert)."""
+CONTACT_NM = 5.0  # N·m above the episode-start torque norm that counts as contact (table and figure alike)
+
+
+def has_force_attention(trace: dict) -> bool:
+    """Whether the trace recorded the policy's attention on a force token (False for a vision-only policy or a
+    scripted expert: their `attention_force` is all NaN)."""
     att = np.asarray(trace.get("attention_force", []), dtype=float)
-    if att.size == 0 or not np.any(np.isfinite(att)):
-        return None
+    return att.size > 0 and bool(np.any(np.isfinite(att)))
+
+
+def contact_mask(trace: dict, contact_nm: float = CONTACT_NM) -> np.ndarray:
+    """(T,) bool: the steps in contact, where the external-torque norm exceeds the median of its first 5 steps
+    (the episode-start level, which absorbs the sensor's bias) by more than `contact_nm` N·m."""
     tau = np.linalg.norm(np.asarray(trace["tau_ext"], dtype=float), axis=1)
     start = float(np.median(tau[: max(1, min(len(tau), 5))]))
-    contact = tau > start + contact_nm
+    return tau > start + contact_nm
+
+
+def episode_attention(trace: dict, contact_nm: float = CONTACT_NM) -> Optional[tuple[float, float]]:
+    """(mean alpha_F without contact, with contact) of one trace; NaN for a phase that never occurs; None when
+    the trace has no attention (a vision-only policy, a scripted expert)."""
+    if not has_force_attention(trace):
+        return None
+    att = np.asarray(trace["attention_force"], dtype=float)
+    contact = contact_mask(trace, contact_nm)
     free = float(np.nanmean(att[~contact])) if np.any(~contact) else float("nan")
     touching = float(np.nanmean(att[contact])) if np.any(contact) else float("nan")
     return free, touching
 
 
-def summarise(results: EvalResults, results_path: str | Path, contact_nm: float = 5.0) -> dict:
+def summarise(results: EvalResults, results_path: str | Path, contact_nm: float = CONTACT_NM) -> dict:
     """{set: (mean free, mean contact, episodes)} over the traced episodes of one results file; {} when none."""
     base = Path(results_path).parent
     per_set: dict[str, list] = {}
@@ -52,7 +68,8 @@ def summarise(results: EvalResults, results_path: str | Path, contact_nm: float 
     return out
 
 
-def summarise_all(results: Sequence[EvalResults], paths: Sequence[str | Path], contact_nm: float = 5.0):
+def summarise_all(results: Sequence[EvalResults], paths: Sequence[str | Path],
+                  contact_nm: float = CONTACT_NM):
     """[(label, summary)] for the results that recorded attention."""
     rows = []
     for r, p in zip(results, paths):

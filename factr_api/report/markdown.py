@@ -6,7 +6,8 @@ import os
 from pathlib import Path
 from typing import Optional, Sequence
 
-from factr_api.report.attention import summarise_all
+from factr_api.report.attention import CONTACT_NM, summarise_all
+from factr_api.report.attention_figure import FIGURE_NAME, write_attention_compare
 from factr_api.report.plots import load_trace, plot_episode, plot_success
 from factr_api.report.results import EvalResults
 from factr_api.report.tables import attention_table, ordered_sets, recovery_table, success_table
@@ -18,8 +19,10 @@ def write_report(results: Sequence[EvalResults], out_dir: str | Path, title: str
     """Write ``<out_dir>/<name>`` and its plots; return the markdown path.
 
     `results_paths` (same order as `results`) lets episode traces, stored relative to their results file, be found
-    and plotted (one attention/torque figure per traced episode). `tables=False` leaves the success/recovery
-    tables out (a caller that writes its own tables in `preamble`).
+    and plotted (one attention/torque figure per traced episode), and the attention section written: its table
+    and `attention_compare.png`, the paper's attention figure (one panel per method with force attention, the same
+    episode; `factr_api.report.attention_figure`). `tables=False` leaves the success/recovery tables out (a caller
+    that writes its own tables in `preamble`).
     """
     if not results:
         raise ValueError("write_report needs at least one result")
@@ -38,8 +41,7 @@ def write_report(results: Sequence[EvalResults], out_dir: str | Path, title: str
     ]
     if tables:
         lines += _tables(results, sets)
-    if results_paths:
-        lines += _attention(results, results_paths, sets)
+    lines += _attention(results, results_paths or [], sets, out_dir, plots)
     lines += _plots(results, sets, out_dir, results_paths) if plots else []
     lines += _runs(results)
     path = out_dir / name
@@ -70,14 +72,35 @@ def _tables(results, sets) -> list[str]:
     return lines
 
 
-def _attention(results, results_paths, sets) -> list[str]:
+def _attention(results, results_paths, sets, out_dir: Path, plots: bool) -> list[str]:
     rows = summarise_all(results, results_paths)
     if not rows:
+        if plots:  # no figure either: drop one an earlier report left here
+            (out_dir / FIGURE_NAME).unlink(missing_ok=True)
         return []
-    return ["## Attention to force", "",
-            "Mean cross-attention of the action tokens on the force token (first decoder layer), over the traced "
-            "episodes, before/without contact and in contact (torque norm > 5 N·m above its start level).", "",
-            attention_table(rows, sets), ""]
+    lines = ["## Attention to force", "",
+             "Mean cross-attention of the action tokens on the force token (first decoder layer), over the traced "
+             f"episodes, before/without contact and in contact (torque norm > {CONTACT_NM:g} N·m above its start "
+             "level).", "",
+             attention_table(rows, sets), ""]
+    return lines + (_attention_figure(results, results_paths, out_dir) if plots else [])
+
+
+def _attention_figure(results, results_paths, out_dir: Path) -> list[str]:
+    """The paper's mode-switching figure: one panel per method with force attention, the same episode."""
+    drawn, with_force, left_out = write_attention_compare(results, results_paths, out_dir)
+    skipped = f" Left out (no force attention in their traces): {', '.join(left_out)}." if left_out else ""
+    if drawn is None:
+        return [f"No traced episode is common to every method with force attention ({', '.join(with_force)}), "
+                "so there is no side-by-side attention figure; trace the same episodes (`eval.plot_episodes`) "
+                f"for every method.{skipped}", ""]
+    comparison, png = drawn
+    derived = (" Dashed orange: 1 − α_F, where a trace held no vision attention."
+               if any(p.vision_derived for p in comparison.panels) else "")
+    return [f"Attention over time in the same episode, {comparison.description}, for every method with force "
+            f"attention (the paper's figure on mode switching): force token (blue, α_F) and vision tokens (orange, "
+            f"α_V) of the first decoder layer, contact shaded grey.{derived}{skipped}", "",
+            f"![attention to force and vision, {comparison.description}]({os.path.relpath(png, out_dir)})", ""]
 
 
 def _plots(results, sets, out_dir: Path, results_paths) -> list[str]:
