@@ -3,7 +3,8 @@ unseen object, the first decoder layer's mean cross-attention of the action toke
 blue) and on the vision tokens (alpha_V, orange) over time, one panel per method, contact phases shaded.
 
 Every panel shows the SAME seeded episode (object set, object, episode index), so the methods differ only in the
-policy: the first episode, preferring a test set, that every method with force attention traced. Methods without
+policy: the first episode, preferring a test set and then one in which every method made contact, that every
+method with force attention traced. Methods without
 a force token (vision-only, the scripted expert: their traced `attention_force` is all NaN) are left out.
 
 Contact is `factr_api.report.attention.contact_mask`, the rule of the report's attention table. The traces are the
@@ -112,9 +113,12 @@ def _set_rank(name: str) -> int:
     return 2 if lower == "train" else 1
 
 
-def choose_episode(results: Sequence[EvalResults], traced: Sequence[dict]) -> Optional[Key]:
-    """The first key every `traced` mapping holds: test sets first (then other sets, train last; sets in report
-    order), objects in report order, lowest episode index. None when no episode is common to all."""
+def choose_episode(results: Sequence[EvalResults], traced: Sequence[dict],
+                   contact_nm: float = CONTACT_NM) -> Optional[Key]:
+    """The first key every `traced` mapping ({key: (episode, trace)}) holds: test sets first (then other sets,
+    train last; sets in report order); within that, an episode in which every method made contact before one in
+    which some did not (the paper's figure is about the moment of contact); then objects in report order, lowest
+    episode index. None when no episode is common to all."""
     if not traced:
         return None
     common = set(traced[0])
@@ -125,9 +129,12 @@ def choose_episode(results: Sequence[EvalResults], traced: Sequence[dict]) -> Op
     sets = ordered_sets(results)
     objects = ordered_objects(results, sets)
 
+    def all_touch(key: Key) -> bool:
+        return all(bool(np.any(contact_mask(episodes[key][1], contact_nm))) for episodes in traced)
+
     def order(key: Key):
         s, name, index = key
-        return (_set_rank(s), sets.index(s) if s in sets else len(sets),
+        return (_set_rank(s), not all_touch(key), sets.index(s) if s in sets else len(sets),
                 objects.index((s, name)) if (s, name) in objects else len(objects), index)
 
     return min(common, key=order)
@@ -163,7 +170,7 @@ def compare(results: Sequence[EvalResults], results_paths: Sequence[str | Path],
             traced.append(episodes)
         else:
             left_out.append(r.label)
-    key = choose_episode(results, traced)
+    key = choose_episode(results, traced, contact_nm)
     if key is None:
         return None, [r.label for r in with_force], left_out
     panels = [_panel(r.label, *episodes[key], contact_nm) for r, episodes in zip(with_force, traced)]

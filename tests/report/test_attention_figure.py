@@ -115,6 +115,31 @@ def test_every_method_with_force_attention_shows_the_same_unseen_episode(four_me
     assert [p.outcome for p in comparison.panels] == ["failure", "success"]
 
 
+def test_an_episode_in_which_every_method_made_contact_is_preferred(tmp_path):
+    """The paper's figure is about the moment of contact: of two test episodes both force methods traced, the
+    one where only one method touched the object loses to a later one where both did (and train never wins)."""
+    none = np.zeros(T, dtype=bool)
+    paths = [
+        write_method(tmp_path, "ACT (Vision+Force)", {
+            ("train", "BoxA", 0): make_trace(contact_phases(0), 0.3, 0.4),
+            ("test", "BoxB", 0): make_trace(none, 0.3, 0.4),
+            ("test", "BoxC", 1): make_trace(contact_phases(1), 0.3, 0.4)}),
+        write_method(tmp_path, "FACTR", {
+            ("train", "BoxA", 0): make_trace(contact_phases(0), 0.2, 0.7),
+            ("test", "BoxB", 0): make_trace(contact_phases(0), 0.2, 0.7),
+            ("test", "BoxC", 1): make_trace(contact_phases(1), 0.2, 0.7)}),
+    ]
+    comparison, _, _ = compare([EvalResults.load(p) for p in paths], paths)
+    assert comparison.key == ("test", "BoxC", 1)
+    assert all(p.spans for p in comparison.panels)
+    # when no common test episode has contact for everyone, the first common test episode is still shown
+    paths[1] = write_method(tmp_path, "FACTR", {
+        ("test", "BoxB", 0): make_trace(contact_phases(0), 0.2, 0.7),
+        ("test", "BoxC", 1): make_trace(none, 0.2, 0.7)})
+    comparison, _, _ = compare([EvalResults.load(p) for p in paths], paths)
+    assert comparison.key == ("test", "BoxB", 0)
+
+
 def test_the_shaded_spans_are_the_contact_steps_of_tau_ext(four_methods):
     results, paths = four_methods
     comparison, _, _ = compare(results, paths)
