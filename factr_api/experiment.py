@@ -29,7 +29,9 @@ the expert's evaluation beside the recording, the methods' trainings and evaluat
 `factr_api.experiment_tasks`); every stage seeds itself, so the results are those of `--workers 1`.
 
 Everything already done is reused on a rerun (a dataset with enough episodes, a method's final checkpoint, an
-eval pass's results.json), so an interrupted run continues where it stopped. Exit code 2 with one message for a
+eval pass's results.json), so an interrupted run continues where it stopped; the report gives a reused stage the
+time it took when it ran (stored with its result), marked reused. ``--set base.x=...`` changes the shared base,
+``--set methods[LABEL].x=...`` one method (`factr_api.experiment_overrides`). Exit code 2 with one message for a
 bad experiment file or config, like the factr CLI.
 """
 
@@ -72,7 +74,7 @@ def _overrides(mapping: dict) -> list[str]:
     return [f"{key}={json.dumps(value)}" for key, value in (mapping or {}).items()]
 
 
-def _check_curriculum(job, label: str) -> None:
+def _check_curriculum(job, label: str, candidate: str | None = None) -> None:
     """A warm-up as long as the training would only fail when that method's training starts; say so now."""
     from factr_api.errors import ConfigError
 
@@ -80,9 +82,11 @@ def _check_curriculum(job, label: str) -> None:
     warm = getattr(sched, "warmup_steps", 0) or 0
     total = getattr(sched, "total_steps", None) or job.train.steps
     if sched is not None and warm >= total:
-        raise ConfigError(f"methods[{label}].train.curriculum.scheduler.warmup_steps",
+        where = f"methods[{label}]" + (f".candidates[{candidate}]" if candidate is not None else "")
+        raise ConfigError(f"{where}.train.curriculum.scheduler.warmup_steps",
                           f"warm-up of {warm} steps is not shorter than the {total} steps the curriculum runs; "
-                          "lower it (e.g. in the method's presets) or train longer")
+                          "lower it (e.g. in the method's presets, or for one run with --set "
+                          f"'methods[{label}].train.curriculum.scheduler.warmup_steps=N') or train longer")
 
 
 @dataclass(frozen=True)
@@ -135,7 +139,11 @@ class Experiment(Stages):
             if preset not in presets:
                 raise ConfigError("presets", f"no preset '{preset}'; this file has {sorted(presets) or 'none'}")
             base = apply_overrides(base, _overrides(presets[preset]))
-        wrapped = apply_overrides({"base": base}, extra)  # --set base.x=... from the command line
+        from factr_api.experiment_overrides import split_overrides
+
+        # --set base.x=... and --set methods[LABEL].x=... from the command line (factr_api.experiment_overrides)
+        base_extra, self.method_overrides = split_overrides(extra, [m.label for m in self.config.methods])
+        wrapped = apply_overrides({"base": base}, base_extra)
         self.base = wrapped["base"]
         self.out = Path(out or self.config.output_dir or f"runs/{Path(path).stem}")
         if preset is not None and out is None and not self.config.output_dir:
@@ -177,7 +185,7 @@ class Experiment(Stages):
         for m in self.methods:
             for c in m.candidates or [None]:  # a method with candidates: every one may be the pick
                 train_job = self.job("train", m, candidate=c)
-                _check_curriculum(train_job, m.label if c is None else f"{m.label}].candidates[{c.name}")
+                _check_curriculum(train_job, m.label, None if c is None else c.name)
                 self._note(m.label, train_job)
                 for e in self.evals:
                     self.job("eval", m, e, candidate=c, **{"eval.checkpoint": self.path})
@@ -215,6 +223,8 @@ class Experiment(Stages):
             data = apply_overrides(data, _overrides(method.presets.get(self.preset)))
         if candidate is not None:  # one setting of the method to choose from
             data = apply_overrides(data, _overrides(candidate.set))
+        if method is not None:  # --set methods[LABEL].x=...: the command line's word on this method
+            data = apply_overrides(data, self.method_overrides.get(method.label, ()))
         if eval_pass is not None:
             data = apply_overrides(data, _overrides(eval_pass.set))
         data = apply_overrides(data, _overrides(fields))
@@ -269,7 +279,7 @@ class Experiment(Stages):
         run = self.collect(outcome.results)
         self.train_commits.update(run.train_commits)
         return self._report(run.results, run.paths, outcome.timings, console, cpu=outcome.cpu,
-                            selections=run.selections)
+                            selections=run.selections, reused=outcome.reused)
 
     def compose(self) -> None:
         """Compose every job first: a bad method fails before an hour of training."""
@@ -278,7 +288,7 @@ class Experiment(Stages):
         for m in self.methods:
             for c in m.candidates or [None]:
                 train_job = self.train_job(m, c)
-                _check_curriculum(train_job, m.label if c is None else f"{m.label}].candidates[{c.name}")
+                _check_curriculum(train_job, m.label, None if c is None else c.name)
                 self._note(m.label, train_job)
             check_selection(self, m)
 
@@ -314,7 +324,9 @@ class Experiment(Stages):
         candidate `candidate` of method `label` on the selection's objects), `eval` (method `label`, pass
         `pass_name`, on the checkpoint that method's training stamped; for a method with candidates, the one
         its selection picks), `expert` (pass `pass_name`). Returns the checkpoint (train) or results.json path
-        (select, eval, expert) as a string, so it can come back from a worker process."""
+        (select, eval, expert) as a string, so it can come back from a worker process; how long the stage took
+        (or, reused, took when it ran) is left in `self.stage_time`."""
+        self.stage_time = None
         if kind == "record":
             self._record(self.record_job(), console)
             return None
@@ -342,7 +354,7 @@ class Experiment(Stages):
 
     # -- report (factr_api/experiment_report.py) ------------------------------------------------------------
     def _report(self, results, paths, timings, console, cpu: dict | None = None, selections=None,
-                runs=None) -> Path:
+                runs=None, reused=()) -> Path:
         """The report of one run (`results`, `paths`: per eval pass, in row order), or of several seeds' runs
         (`runs`: `SeedRun`s, pooled)."""
         from factr_api.experiment_report import write_experiment_report
@@ -351,7 +363,7 @@ class Experiment(Stages):
         if runs is None:
             runs = [SeedRun(seed=int(self.base.get("seed", 0)), results=results, paths=paths,
                             selections=selections or {})]
-        return write_experiment_report(self, runs, timings, console, cpu)
+        return write_experiment_report(self, runs, timings, console, cpu, reused=reused)
 
 
 def is_experiment(data: dict) -> bool:

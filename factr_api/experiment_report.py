@@ -86,10 +86,31 @@ def _selection_lines(exp, runs) -> list[str]:
             "in the tables above (" + "; ".join(rules) + ").", "", selection_table(picks), ""]
 
 
-def write_experiment_report(exp, runs, timings, console, cpu: dict | None = None) -> Path:
+REUSED_NOTE = ("(reused): this run reused the stage's finished result from an earlier run; its times are the "
+               "ones the stage took when it ran, stored with its result. \"reused, time not recorded\": the "
+               "result comes from a run made before stages stored their times. The total is this run's own time "
+               "(a reused stage counts only its reuse check).")
+
+
+def time_rows(timings: dict, cpu: dict, reused) -> list[str]:
+    """The wall-time table's rows: a reused stage's stored times marked `(reused)`, or that they were not
+    recorded (never the 0.0 s of the reuse check)."""
+    rows = []
+    for name, wall in timings.items():
+        c = cpu.get(name)
+        if name not in reused:
+            rows.append(f"| {name} | {wall} | {'' if c is None else c} |")
+        elif wall is None:
+            rows.append(f"| {name} | reused, time not recorded | |")
+        else:
+            rows.append(f"| {name} | {wall} (reused) | {'' if c is None else c} |")
+    return rows
+
+
+def write_experiment_report(exp, runs, timings, console, cpu: dict | None = None, reused=()) -> Path:
     """The report folder (tables of every eval pass, pooled over `runs` — one `SeedRun` per seed — with their
     intervals and, for several seeds, each seed's rate; the choices between candidates; provenance; wall
-    times) and experiment.json."""
+    times, `reused` stages' from the run that made them) and experiment.json."""
     from factr_api.data.files import atomic_write_json
     from factr_api.experiment_seeds import pooled_rows
     from factr_api.experiment_tables import INTERVALS_NOTE, seed_table
@@ -138,14 +159,18 @@ def write_experiment_report(exp, runs, timings, console, cpu: dict | None = None
     lines += _selection_lines(exp, runs)
     cpu = cpu or {}
     # CPU s: the CPU time of the process that ran the stage (with --workers > 1, stages overlap in wall time)
-    lines += ["## Wall time", "", "| stage | s | CPU s |", "|:---|---:|---:|"] + \
-        [f"| {k} | {v} | {cpu.get(k, '')} |" for k, v in timings.items()]
+    lines += ["## Wall time", "", "| stage | s | CPU s |", "|:---|---:|---:|"] + time_rows(timings, cpu, reused)
+    if any(name in timings for name in reused):
+        lines += ["", REUSED_NOTE]
     # plots, attention and the runs table: the pooled rows; traces (plotted episodes) are the first seed's
     paths = runs[0].paths[first]
     report = write_report(pooled[first], exp.out / f"report_{Path(exp.path).stem}",
                           title=exp.config.title,
                           results_paths=paths, preamble="\n".join(lines), tables=False)
-    saved = {"experiment": exp.path, "preset": exp.preset, "timings": timings, "cpu_s": cpu}
+    # timings/cpu_s: seconds (a reused stage's from the run that made it; null where that run stored none);
+    # reused: the stages whose result an earlier run made
+    saved = {"experiment": exp.path, "preset": exp.preset, "timings": timings, "cpu_s": cpu,
+             "reused": [name for name in timings if name in reused]}
     if len(runs) == 1:
         saved["results"] = {k: [str(p) for p in v] for k, v in runs[0].paths.items()}
     else:

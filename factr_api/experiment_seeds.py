@@ -62,7 +62,7 @@ def run_seeds(exp, console, only_record: bool = False, workers=None) -> Path:
     runs = [sub.collect(outcome.results, prefix=f"seed{sub.seed}/") for sub in subs]
     for run in runs:
         exp.train_commits.update({f"{label} (seed {run.seed})": c for label, c in run.train_commits.items()})
-    return exp._report(None, None, outcome.timings, console, cpu=outcome.cpu, runs=runs)
+    return exp._report(None, None, outcome.timings, console, cpu=outcome.cpu, runs=runs, reused=outcome.reused)
 
 
 def pool(results: Sequence) -> object:

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from factr_api.experiment_stages import StageTime
 from factr_api.runtime.parallel import Task, max_parallelism, resolve_workers, run_tasks
 
 # Rough seconds per unit at the CPU preset on one core (benchmarks/experiment_profile.py): they only decide
@@ -35,6 +36,9 @@ class PlanOutcome:
     timings: dict = field(default_factory=dict)   # report name -> wall seconds, in the serial order
     cpu: dict = field(default_factory=dict)       # report name -> CPU seconds of the process that ran it
     workers: int = 1
+    # report names of stages that reused an earlier run's result: their timings are that run's (None: not
+    # recorded), not this run's reuse check
+    reused: list = field(default_factory=list)
 
 
 def _eval_cost(job) -> float:
@@ -119,7 +123,14 @@ def run_task(args, kind: str, label, pass_name, candidate=None) -> Any:
     log.parent.mkdir(parents=True, exist_ok=True)
     with open(log, "w") as f:
         console = Console(file=f, width=120, force_terminal=False, soft_wrap=True)
-        return exp.run_stage(kind, console, label, pass_name, candidate)
+        return _timed_stage(exp, kind, console, label, pass_name, candidate)
+
+
+def _timed_stage(exp, kind: str, console, label, pass_name, candidate):
+    from factr_api.experiment_stages import StageResult
+
+    value = exp.run_stage(kind, console, label, pass_name, candidate)
+    return StageResult(value, exp.stage_time)
 
 
 def run_plan(exp, tasks: list[Task], workers_setting, console) -> PlanOutcome:
@@ -140,27 +151,48 @@ def run_plan(exp, tasks: list[Task], workers_setting, console) -> PlanOutcome:
             console.print(f"[{time.perf_counter() - t_start:6.0f} s] start  {escape(task.info['what'])}  "
                           f"(log: {_log_path(exp.out, task.key)})", highlight=False)
 
+    spent_cpu: list[float] = []  # this run's own CPU seconds per task (a reused stage: its reuse check)
+
     def done(task: Task, result, seconds: float, cpu_s: float) -> None:
-        outcome.timings[task.info["timing"]] = round(seconds, 1)
-        outcome.cpu[task.info["timing"]] = round(cpu_s, 1)
+        name, took = task.info["timing"], getattr(result, "time", None)
+        spent_cpu.append(cpu_s)
+        if took is None:  # a stage that measured nothing itself: the task's time as run_tasks saw it
+            took = StageTime(seconds, cpu_s)
+        # a stage that ran reports its job's own time, the time stored with its result, so that a rerun
+        # reusing it reports the same numbers; a reused one reports that stored time
+        rounded = lambda v: None if v is None else round(v, 1)  # noqa: E731
+        outcome.timings[name], outcome.cpu[name] = rounded(took.wall_s), rounded(took.cpu_s)
+        if took.reused:
+            outcome.reused.append(name)
         if n > 1:
             what = escape(task.info["what"])
             console.print(f"[{time.perf_counter() - t_start:6.0f} s] done   {what} in {seconds:.0f} s"
-                          + _summary(task, result), highlight=False)
+                          + (" (reused)" if took.reused else "") + _summary(task, _value(result)),
+                          highlight=False)
 
     def here(task: Task):
         _, kind, label, pass_name, candidate = task.args
-        return task.info.get("exp", exp).run_stage(kind, console, label, pass_name, candidate)
+        return _timed_stage(task.info.get("exp", exp), kind, console, label, pass_name, candidate)
 
     threads = int(os.environ["OMP_NUM_THREADS"]) if os.environ.get("OMP_NUM_THREADS", "").isdigit() else None
-    outcome.results = run_tasks(tasks, n, threads=threads, on_start=started, on_done=done, run_here=here)
+    results = run_tasks(tasks, n, threads=threads, on_start=started, on_done=done, run_here=here)
+    outcome.results = {key: _value(result) for key, result in results.items()}
     order = [t.info["timing"] for t in tasks]  # the report lists stages in the serial order, not as they ended
     outcome.timings = {k: outcome.timings[k] for k in order if k in outcome.timings}
     outcome.cpu = {k: outcome.cpu[k] for k in order if k in outcome.cpu}
+    outcome.reused = [k for k in order if k in outcome.reused]
     total = f"total_wall_s ({n} worker{'s' if n > 1 else ''})"
+    # the total is this run's own: its wall time, and the CPU time its tasks spent (whatever the workers)
     outcome.timings[total] = round(time.perf_counter() - t_start, 1)
-    outcome.cpu[total] = round(sum(outcome.cpu.values()), 1)  # the work done, whatever the workers
+    outcome.cpu[total] = round(sum(spent_cpu), 1)
     return outcome
+
+
+def _value(result):
+    """A stage task's value (what `run_stage` returned) from its `StageResult`."""
+    from factr_api.experiment_stages import StageResult
+
+    return result.value if isinstance(result, StageResult) else result
 
 
 def _summary(task: Task, result) -> str:

@@ -91,6 +91,8 @@ register_missing_plugin_verbs(app)
 
 
 def main(argv: list[str] | None = None) -> int:
+    from rich.markup import escape
+
     argv = list(sys.argv[1:] if argv is None else argv)
     _debug["on"] = "--debug" in argv or os.environ.get("FACTR_DEBUG", "") not in ("", "0")
     try:
@@ -99,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     except FactrError as exc:
         if _debug["on"]:
             console.print_exception()
-        console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+        # the message is text: a YAML path such as methods[sigma2.5] is not console markup (rich dropped it)
+        console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
         return exc.exit_code
     except KeyboardInterrupt:
         console.print("[yellow]interrupted[/]")

@@ -35,7 +35,13 @@ def register(app: typer.Typer) -> None:
         experiment: str = typer.Argument(..., help="experiment YAML (examples/experiment_*.yaml)"),
         preset: Optional[str] = typer.Option(None, "--preset", help="a preset of the file (cpu, gpu)"),
         overrides: Optional[List[str]] = typer.Option(
-            None, "--set", help="override, e.g. base.record.episodes=10 (repeatable)"),
+            None, "--set",
+            help="override (repeatable): base.KEY=VALUE for every method (after the preset's base), e.g. "
+                 "base.record.episodes=10; or methods[LABEL].KEY=VALUE for one method, its every candidate "
+                 "included, over the method's own set and presets, e.g. "
+                 "'methods[FACTR].train.curriculum.scheduler.warmup_steps=10' (quote it for the shell). "
+                 "Order, each over the last: base < preset < --set base.* < method set < method preset < "
+                 "candidate set < --set methods[LABEL].*; an evaluation pass's set applies on top"),
         out: Optional[str] = typer.Option(
             None, "--out", help="output folder (default: the file's output_dir, suffixed with the preset)"),
         dataset: Optional[str] = typer.Option(
