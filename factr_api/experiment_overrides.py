@@ -40,6 +40,10 @@ def split_overrides(items: Iterable[str], labels: Sequence[str]) -> tuple[list[s
         if not rest.startswith(".") or "=" not in rest or not rest[1:].split("=", 1)[0].strip(" ."):
             raise ConfigError("--set", f"'{item}': after methods[{label}] comes .KEY=VALUE, e.g. "
                                        f"methods[{label}].train.steps=50")
+        if rest[1:].startswith("candidates"):
+            raise ConfigError("--set", f"'{item}': methods[{label}].KEY=VALUE applies to every candidate of "
+                                       f"{label}; one candidate alone is changed in the file, not from the "
+                                       "command line")
         per_method.setdefault(label, []).append(rest[1:])
     return base, per_method
 

@@ -178,6 +178,7 @@ def test_without_the_option_the_jobs_are_composed_as_before(tmp_path):
     ("methods[FACTR].=5", "after methods[FACTR] comes .KEY=VALUE"),
     ("methods[FACTR].train.steps", "after methods[FACTR] comes .KEY=VALUE"),
     ("train.steps=5", "an experiment's overrides are base.KEY=VALUE or methods[LABEL].KEY=VALUE"),
+    ("methods[Chosen method].candidates[only].train.steps=5", "applies to every candidate of Chosen method"),
 ])
 def test_a_bad_method_override_is_one_message_and_exit_2(tmp_path, capsys, item, says):
     path = experiment_file(tmp_path)
