@@ -65,9 +65,10 @@ methods:
                                                 scheduler: {type: linear, sigma0: 5.0, warmup_steps: 1000}}}}
       - {name: sigma10, set: {train.curriculum: {operator: {type: blur, space: latent},
                                                  scheduler: {type: linear, sigma0: 10.0, warmup_steps: 1000}}}}
+    # The blur decays to 0 over the first 1000 steps in both presets (a candidate's `set` replaces the whole
+    # curriculum block, so a method preset cannot shorten it: docs/experiments.md, precedence). At the cpu
+    # preset that is 1000 of 1500 steps, as in the quickstart, whose FACTR policy works (docs/RESULTS.md).
     select: {objects: val, by: success, ties: first}
-    presets:
-      cpu: {train.curriculum.scheduler.warmup_steps: 100}
   - label: AdaNorm
     set: {train.policy.force_conditioning: adanorm}
   - label: NoiseAug
