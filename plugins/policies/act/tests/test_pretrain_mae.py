@@ -80,6 +80,15 @@ def test_mae_loss_falls_over_a_few_dozen_steps(registry, tmp_path):
     first, last = np.mean(losses[:5]), np.mean(losses[-5:])
     # predicting nothing (zeros) scores ~1 against per-patch normalised pixels; learning goes well below
     assert first > 0.9 and last < 0.8, (first, last)  # measured here: 1.04 -> 0.70
+    # the docs' held-out number: the same objective on images the run never saw (another seed), trained
+    # weights against the same network untrained
+    from factr_act.pretrain.pictures import heldout_loss
+
+    unseen = shapes(n=24, size=48, seed=1)
+    trained = heldout_loss(tmp_path / "run" / "mae.pt", unseen, batch=8)
+    untrained = heldout_loss(tmp_path / "run" / "mae.pt", unseen, trained=False, batch=8)
+    assert untrained > 0.9 and trained < untrained - 0.1, (trained, untrained)
+    assert heldout_loss(tmp_path / "run" / "mae.pt", unseen, batch=8) == trained  # seeded masks: repeatable
 
 
 def test_the_checkpoint_loads_through_vit_pretrained(registry, tmp_path):

@@ -3,7 +3,8 @@ images (masked input | reconstruction with the visible patches pasted back | ori
 
     .venv/bin/python -m factr_act.pretrain.pictures RUN_DIR SOUP_ROOT OUT_DIR [--images 6]
 
-Use a soup the run did not train on (another seed) for the reconstructions.
+Use a soup the run did not train on (another seed) for the reconstructions; the last line printed is the MAE loss on
+that whole soup, of the trained weights and of the same network untrained (JSON).
 """
 
 from __future__ import annotations
@@ -39,11 +40,9 @@ def loss_figure(loss_json: Path, out: Path, title: str) -> Path:
     return out
 
 
-def reconstruction_figure(weights: Path, images_u8, out: Path, seed: int = 0) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def load_mae(weights: Path, trained: bool = True):
+    """The MaeViT of a `mae.pt` in eval mode: its trained weights, or (trained=False) the same architecture at
+    its seeded initialisation, the baseline a held-out loss is read against."""
     import torch
 
     from factr_act.checkpoint import safe_torch_load
@@ -51,9 +50,39 @@ def reconstruction_figure(weights: Path, images_u8, out: Path, seed: int = 0) ->
     from factr_act.pretrain.mae import MaeViT
 
     blob = safe_torch_load(weights, "pretrain weights")
+    torch.manual_seed(int(blob["config"].get("seed", 0)))
     model = MaeViT(MaeModelConfig(**blob["config"]["model"]), blob["config"]["image_size"])
-    model.load_mae_state_dict(blob["model"])
-    model.eval()
+    if trained:
+        model.load_mae_state_dict(blob["model"])
+    return model.eval()
+
+
+def heldout_loss(weights: Path, images_u8, trained: bool = True, seed: int = 0, batch: int = 64) -> float:
+    """The MAE loss (masked patches, per-patch normalised pixels: the training objective, no augmentation) on
+    `images_u8` (N, H, W, 3), averaged over batches with seeded masks. Use a soup the run never trained on; a
+    model that predicts the patch mean scores about 1.0 against normalised pixels."""
+    import torch
+
+    model = load_mae(weights, trained)
+    x = torch.from_numpy(images_u8).permute(0, 3, 1, 2).float() / 255.0
+    generator = torch.Generator().manual_seed(seed)
+    total, count = 0.0, 0
+    with torch.no_grad():
+        for i in range(0, len(x), batch):
+            chunk = x[i:i + batch]
+            total += float(model(chunk, generator)) * len(chunk)
+            count += len(chunk)
+    return total / count
+
+
+def reconstruction_figure(weights: Path, images_u8, out: Path, seed: int = 0) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import torch
+
+    model = load_mae(weights)
     x = torch.from_numpy(images_u8).permute(0, 3, 1, 2).float() / 255.0
     masked, recon = model.reconstruct(x, torch.Generator().manual_seed(seed))
     n = len(x)
@@ -88,6 +117,10 @@ def main() -> None:
     picked = images[::step][: args.images]
     print(loss_figure(args.run_dir / "loss.json", args.out_dir / "pretrain_loss.png", args.title))
     print(reconstruction_figure(args.run_dir / "mae.pt", picked, args.out_dir / "pretrain_reconstruction.png"))
+    # the held-out loss of the trained weights against the same network untrained: one JSON line
+    print(json.dumps({"heldout_images": int(len(images)),
+                      "heldout_loss": round(heldout_loss(args.run_dir / "mae.pt", images), 4),
+                      "untrained_loss": round(heldout_loss(args.run_dir / "mae.pt", images, trained=False), 4)}))
 
 
 if __name__ == "__main__":
