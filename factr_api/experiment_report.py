@@ -162,11 +162,14 @@ def write_experiment_report(exp, runs, timings, console, cpu: dict | None = None
     lines += ["## Wall time", "", "| stage | s | CPU s |", "|:---|---:|---:|"] + time_rows(timings, cpu, reused)
     if any(name in timings for name in reused):
         lines += ["", REUSED_NOTE]
-    # plots, attention and the runs table: the pooled rows; traces (plotted episodes) are the first seed's
+    # plots and the runs table: the pooled rows, whose traces (plotted episodes) are the first seed's; the
+    # attention table pools every seed's traces (each beside its seed's results file), its figure is the first
+    # seed's episode
     paths = runs[0].paths[first]
     report = write_report(pooled[first], exp.out / f"report_{Path(exp.path).stem}",
                           title=exp.config.title,
-                          results_paths=paths, preamble="\n".join(lines), tables=False)
+                          results_paths=paths, preamble="\n".join(lines), tables=False,
+                          seed_results=[(run.seed, run.results[first], run.paths[first]) for run in runs])
     # timings/cpu_s: seconds (a reused stage's from the run that made it; null where that run stored none);
     # reused: the stages whose result an earlier run made
     saved = {"experiment": exp.path, "preset": exp.preset, "timings": timings, "cpu_s": cpu,

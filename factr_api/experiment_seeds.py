@@ -68,7 +68,9 @@ def run_seeds(exp, console, only_record: bool = False, workers=None) -> Path:
 def pool(results: Sequence) -> object:
     """One `EvalResults` holding every seed's episodes of one method and pass, object by object (objects in the
     order first met). Set counts of the pooled result are the sums over seeds. Episode traces and videos are
-    kept only for the first seed's episodes (they are stored relative to that seed's results file)."""
+    kept only for the first seed's episodes (they are stored relative to that seed's results file): the report
+    plots those; its attention table reads every seed's traces from the seeds' own rows (`write_report`'s
+    `seed_results`)."""
     if not results:
         raise ValueError("pool needs at least one result")
     first = results[0]

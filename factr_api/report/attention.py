@@ -48,8 +48,10 @@ def episode_attention(trace: dict, contact_nm: float = CONTACT_NM) -> Optional[t
     return free, touching
 
 
-def summarise(results: EvalResults, results_path: str | Path, contact_nm: float = CONTACT_NM) -> dict:
-    """{set: (mean free, mean contact, episodes)} over the traced episodes of one results file; {} when none."""
+def episode_values(results: EvalResults, results_path: str | Path,
+                   contact_nm: float = CONTACT_NM) -> dict[str, list[tuple[float, float]]]:
+    """{set: [(free, contact) per traced episode with force attention]} of one results file; each episode's trace
+    is found relative to `results_path`'s folder (where the evaluator stored it)."""
     base = Path(results_path).parent
     per_set: dict[str, list] = {}
     for obj in results.objects:
@@ -59,6 +61,10 @@ def summarise(results: EvalResults, results_path: str | Path, contact_nm: float 
             value = episode_attention(load_trace(base / ep.trace), contact_nm)
             if value is not None:
                 per_set.setdefault(obj.set, []).append(value)
+    return per_set
+
+
+def _means(per_set: dict[str, list]) -> dict:
     out = {}
     for s, values in per_set.items():
         arr = np.array(values, dtype=float)
@@ -66,6 +72,21 @@ def summarise(results: EvalResults, results_path: str | Path, contact_nm: float 
             warnings.simplefilter("ignore", RuntimeWarning)
             out[s] = (float(np.nanmean(arr[:, 0])), float(np.nanmean(arr[:, 1])), len(values))
     return out
+
+
+def summarise(results: EvalResults, results_path: str | Path, contact_nm: float = CONTACT_NM) -> dict:
+    """{set: (mean free, mean contact, episodes)} over the traced episodes of one results file; {} when none."""
+    return _means(episode_values(results, results_path, contact_nm))
+
+
+def summarise_pooled(sources: Sequence[tuple[EvalResults, str | Path]], contact_nm: float = CONTACT_NM) -> dict:
+    """`summarise` over the traced episodes of several results files of one method (a multi-seed run: one per
+    seed, each trace found beside its own results file): every episode counts once, whichever file holds it."""
+    per_set: dict[str, list] = {}
+    for results, path in sources:
+        for s, values in episode_values(results, path, contact_nm).items():
+            per_set.setdefault(s, []).extend(values)
+    return _means(per_set)
 
 
 def summarise_all(results: Sequence[EvalResults], paths: Sequence[str | Path],
@@ -76,4 +97,18 @@ def summarise_all(results: Sequence[EvalResults], paths: Sequence[str | Path],
         summary = summarise(r, p, contact_nm)
         if summary:
             rows.append((r.label, summary))
+    return rows
+
+
+def summarise_seeds(seeds: Sequence[tuple[Sequence[EvalResults], Sequence[str | Path]]],
+                    contact_nm: float = CONTACT_NM):
+    """[(label, summary)] like `summarise_all`, pooling row i of every seed's (rows, results paths) — the same
+    method in every seed — with `summarise_pooled`; labels are the first seed's."""
+    if not seeds:
+        return []
+    rows = []
+    for i, first in enumerate(seeds[0][0]):
+        summary = summarise_pooled([(seed_rows[i], seed_paths[i]) for seed_rows, seed_paths in seeds], contact_nm)
+        if summary:
+            rows.append((first.label, summary))
     return rows

@@ -4,7 +4,8 @@ blue) and on the vision tokens (alpha_V, orange) over time, one panel per method
 
 Every panel shows the SAME seeded episode (object set, object, episode index), so the methods differ only in the
 policy: the first episode, preferring a test set and then one in which every method made contact, that every
-method with force attention traced. Methods without
+method with force attention traced (in a report that pools several seeds, the first seed's
+episode: episode seeds differ between run seeds). Methods without
 a force token (vision-only, the scripted expert: their traced `attention_force` is all NaN) are left out.
 
 Contact is `factr_api.report.attention.contact_mask`, the rule of the report's attention table. The traces are the
@@ -60,16 +61,18 @@ class Panel:
 
 @dataclass
 class Comparison:
-    """The chosen episode and its panels; `left_out` the methods without force attention."""
+    """The chosen episode and its panels; `left_out` the methods without force attention; `seed` the run seed
+    the episode belongs to, named in the description when the report pools several seeds (None otherwise)."""
 
     key: Key
     panels: list[Panel]
     left_out: list[str] = field(default_factory=list)
+    seed: Optional[object] = None
 
     @property
     def description(self) -> str:
         s, obj, index = self.key
-        return f"{obj} ({s}), episode {index}"
+        return f"{obj} ({s}), episode {index}" + ("" if self.seed is None else f" of seed {self.seed}")
 
 
 def contact_spans(t: np.ndarray, contact: np.ndarray) -> list[tuple[float, float]]:
@@ -207,13 +210,15 @@ def draw(comparison: Comparison, contact_nm: float = CONTACT_NM):
 
 
 def write_attention_compare(results: Sequence[EvalResults], results_paths: Sequence[str | Path],
-                            out_dir: str | Path, contact_nm: float = CONTACT_NM):
+                            out_dir: str | Path, contact_nm: float = CONTACT_NM, seed=None):
     """Write ``<out_dir>/attention_compare.png`` when an episode is common to every method with force attention;
     return `compare`'s triple with the comparison replaced by (comparison, png path) or None. A figure left from
-    an earlier report in `out_dir` is removed when none is drawn now (the folder matches its report)."""
+    an earlier report in `out_dir` is removed when none is drawn now (the folder matches its report). `seed`:
+    the run seed `results` are of, for a report that pools several (the figure's title then names it)."""
     comparison, with_force, left_out = compare(results, results_paths, contact_nm)
     out = Path(out_dir) / FIGURE_NAME
     if comparison is None:
         out.unlink(missing_ok=True)
         return None, with_force, left_out
+    comparison.seed = seed
     return (comparison, save_figure(draw(comparison, contact_nm), out)), with_force, left_out

@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 from typing import Optional, Sequence
 
-from factr_api.report.attention import CONTACT_NM, summarise_all
+from factr_api.report.attention import CONTACT_NM, summarise_all, summarise_seeds
 from factr_api.report.attention_figure import FIGURE_NAME, write_attention_compare
 from factr_api.report.plots import load_trace, plot_episode, plot_success
 from factr_api.report.results import EvalResults
@@ -15,7 +15,8 @@ from factr_api.report.tables import attention_table, ordered_sets, recovery_tabl
 
 def write_report(results: Sequence[EvalResults], out_dir: str | Path, title: str = "",
                  results_paths: Optional[Sequence[str | Path]] = None, plots: bool = True,
-                 preamble: str = "", name: str = "report.md", tables: bool = True) -> Path:
+                 preamble: str = "", name: str = "report.md", tables: bool = True,
+                 seed_results: Optional[Sequence[tuple]] = None) -> Path:
     """Write ``<out_dir>/<name>`` and its plots; return the markdown path.
 
     `results_paths` (same order as `results`) lets episode traces, stored relative to their results file, be found
@@ -23,6 +24,12 @@ def write_report(results: Sequence[EvalResults], out_dir: str | Path, title: str
     and `attention_compare.png`, the paper's attention figure (one panel per method with force attention, the same
     episode; `factr_api.report.attention_figure`). `tables=False` leaves the success/recovery tables out (a caller
     that writes its own tables in `preamble`).
+
+    `seed_results`, for `results` pooled over several seeds (a multi-seed `factr experiment`, whose pooled rows
+    keep only the first seed's traces): [(seed, that seed's rows in `results`' order, their results paths)]. The
+    attention table then pools every seed's traced episodes, each trace found beside its own seed's results
+    file, and the attention figure shows the first seed's episode (a seeded episode is the same for every method
+    only within one seed). With one seed or none, the attention section reads `results` and `results_paths`.
     """
     if not results:
         raise ValueError("write_report needs at least one result")
@@ -41,7 +48,7 @@ def write_report(results: Sequence[EvalResults], out_dir: str | Path, title: str
     ]
     if tables:
         lines += _tables(results, sets)
-    lines += _attention(results, results_paths or [], sets, out_dir, plots)
+    lines += _attention(results, results_paths or [], sets, out_dir, plots, seed_results or [])
     lines += _plots(results, sets, out_dir, results_paths) if plots else []
     lines += _runs(results)
     path = out_dir / name
@@ -72,26 +79,43 @@ def _tables(results, sets) -> list[str]:
     return lines
 
 
-def _attention(results, results_paths, sets, out_dir: Path, plots: bool) -> list[str]:
-    rows = summarise_all(results, results_paths)
+def _attention(results, results_paths, sets, out_dir: Path, plots: bool, seed_results) -> list[str]:
+    pooled = len(seed_results) > 1
+    if pooled:
+        rows = summarise_seeds([(seed_rows, seed_paths) for _, seed_rows, seed_paths in seed_results])
+        over = ("the traced episodes of every seed (seeds "
+                f"{', '.join(str(seed) for seed, _, _ in seed_results)}, pooled: each episode counts once)")
+    else:
+        rows = summarise_all(results, results_paths)
+        over = "the traced episodes"
     if not rows:
         if plots:  # no figure either: drop one an earlier report left here
             (out_dir / FIGURE_NAME).unlink(missing_ok=True)
         return []
     lines = ["## Attention to force", "",
-             "Mean cross-attention of the action tokens on the force token (first decoder layer), over the traced "
-             f"episodes, before/without contact and in contact (torque norm > {CONTACT_NM:g} N·m above its start "
-             "level).", "",
+             f"Mean cross-attention of the action tokens on the force token (first decoder layer), over {over}, "
+             f"before/without contact and in contact (torque norm > {CONTACT_NM:g} N·m above its start level).", "",
              attention_table(rows, sets), ""]
-    return lines + (_attention_figure(results, results_paths, out_dir) if plots else [])
+    if not plots:
+        return lines
+    if pooled:  # one seed's episode: the same seeded episode for every method holds only within one seed
+        seed, first_rows, first_paths = seed_results[0]
+        return lines + _attention_figure(first_rows, first_paths, out_dir, seed)
+    return lines + _attention_figure(results, results_paths, out_dir)
 
 
-def _attention_figure(results, results_paths, out_dir: Path) -> list[str]:
-    """The paper's mode-switching figure: one panel per method with force attention, the same episode."""
-    drawn, with_force, left_out = write_attention_compare(results, results_paths, out_dir)
+def _attention_figure(results, results_paths, out_dir: Path, seed=None) -> list[str]:
+    """The paper's mode-switching figure: one panel per method with force attention, the same episode (of
+    `seed`, the first seed, in a report pooling several)."""
+    drawn, with_force, left_out = write_attention_compare(results, results_paths, out_dir, seed=seed)
     skipped = f" Left out (no force attention in their traces): {', '.join(left_out)}." if left_out else ""
+    if seed is not None:
+        skipped += (f" One seed's episode (seed {seed}, the first): an episode is the same for every method only "
+                    "within one seed; the table above pools the seeds.")
     if drawn is None:
-        return [f"No traced episode is common to every method with force attention ({', '.join(with_force)}), "
+        of_seed = "" if seed is None else f" of seed {seed}"
+        return [f"No traced episode{of_seed} is common to every method with force attention "
+                f"({', '.join(with_force)}), "
                 "so there is no side-by-side attention figure; trace the same episodes (`eval.plot_episodes`) "
                 f"for every method.{skipped}", ""]
     comparison, png = drawn
