@@ -56,18 +56,22 @@ methods:
   - label: ACT (Vision+Force)
     set: {}
   - label: FACTR
+    # The paper's curriculum: latent-space Gaussian blur, sigma held at sigma0 for `warmup_steps`, then decayed
+    # linearly to 0 at `total_steps` (default: the end of training).
+    set: {train.curriculum: {operator: {type: blur, space: latent},
+                             scheduler: {type: linear, sigma0: 5.0, warmup_steps: 1000}}}
+    # cpu: the quickstart's schedule (chosen there on val objects, docs/RESULTS.md): hold for 100 steps, reach 0
+    # at step 1000, so the last 500 of 1500 steps see sharp features. (A session-6 run by mistake held sigma0
+    # for 1000 of 1500 steps: each candidate then replaced the whole curriculum block, so this preset never
+    # applied. The candidates now set sigma0 alone.)
+    presets:
+      cpu: {train.curriculum.scheduler.warmup_steps: 100, train.curriculum.scheduler.total_steps: 1000}
     # sigma0 of the latent blur is in features of the encoder's tokens (d_model wide); the paper's 5 is the
     # middle candidate, the others halve and double it
     candidates:
-      - {name: sigma2.5, set: {train.curriculum: {operator: {type: blur, space: latent},
-                                                  scheduler: {type: linear, sigma0: 2.5, warmup_steps: 1000}}}}
-      - {name: sigma5, set: {train.curriculum: {operator: {type: blur, space: latent},
-                                                scheduler: {type: linear, sigma0: 5.0, warmup_steps: 1000}}}}
-      - {name: sigma10, set: {train.curriculum: {operator: {type: blur, space: latent},
-                                                 scheduler: {type: linear, sigma0: 10.0, warmup_steps: 1000}}}}
-    # The blur decays to 0 over the first 1000 steps in both presets (a candidate's `set` replaces the whole
-    # curriculum block, so a method preset cannot shorten it: docs/experiments.md, precedence). At the cpu
-    # preset that is 1000 of 1500 steps, as in the quickstart, whose FACTR policy works (docs/RESULTS.md).
+      - {name: sigma2.5, set: {train.curriculum.scheduler.sigma0: 2.5}}
+      - {name: sigma5, set: {train.curriculum.scheduler.sigma0: 5.0}}
+      - {name: sigma10, set: {train.curriculum.scheduler.sigma0: 10.0}}
     select: {objects: val, by: success, ties: first}
   - label: AdaNorm
     set: {train.policy.force_conditioning: adanorm}
