@@ -14,11 +14,10 @@ numbers:
 
 from __future__ import annotations
 
-import numpy as np
-
 from factr_api.experiment_seeds import pool
 from factr_api.report import EvalResults, write_report
 from factr_api.report.attention_figure import FIGURE_NAME
+from tests.report.expected_attention import expected_cell
 from tests.report.test_attention_figure import contact_phases, make_trace, write_method
 
 # per seed and method: the traced (set, object, episode) keys. The force methods share (test, BoxC, 0) in seed 0
@@ -49,24 +48,6 @@ def _seed(root, seed: int):
     return [EvalResults.load(p) for p in paths], paths
 
 
-def _expected_cell(sources, set_name: str) -> str:
-    """The table cell recomputed from the trace files of every (result, path): per episode the mean alpha_F out
-    of / in contact, then the mean over episodes."""
-    free, touching = [], []
-    for result, path in sources:
-        for obj in result.objects:
-            for ep in obj.episodes:
-                if obj.set != set_name or not ep.trace:
-                    continue
-                with np.load(path.parent / ep.trace) as data:
-                    att = data["attention_force"]
-                    norm = np.linalg.norm(data["tau_ext"], axis=1)
-                contact = norm > np.median(norm[:5]) + 5.0
-                free.append(att[~contact].mean())
-                touching.append(att[contact].mean())
-    return f"{np.mean(free):.2f} / {np.mean(touching):.2f} ({len(free)} ep.)"
-
-
 def _section(text: str) -> str:
     return text.split("## Attention to force")[1].split("\n## ")[0]
 
@@ -80,7 +61,7 @@ def test_the_table_pools_every_seeds_traces_and_the_figure_is_the_first_seeds(tm
     assert "over the traced episodes of every seed (seeds 0, 1, pooled" in section
     for i, label in enumerate(LABELS[1:], start=1):
         sources = [(rows0[i], paths0[i]), (rows1[i], paths1[i])]
-        row = f"| {label} | {_expected_cell(sources, 'train')} | {_expected_cell(sources, 'test')} |"
+        row = f"| {label} | {expected_cell(sources, 'train')} | {expected_cell(sources, 'test')} |"
         assert row in section, (row, section)
     # the episode counts: both seeds' traced episodes
     assert "| ACT (Vision+Force) | " in section and "(4 ep.)" in section and "(3 ep.)" in section
@@ -92,7 +73,7 @@ def test_the_table_pools_every_seeds_traces_and_the_figure_is_the_first_seeds(tm
     # without the seeds' rows the pooled rows give only the first seed's traces (what the report showed before)
     old = _section(write_report(pooled, tmp_path / "old", results_paths=paths0).read_text())
     first = [(rows0[2], paths0[2])]
-    assert f"| FACTR | {_expected_cell(first, 'train')} | {_expected_cell(first, 'test')} |" in old
+    assert f"| FACTR | {expected_cell(first, 'train')} | {expected_cell(first, 'test')} |" in old
 
 
 def test_a_single_seed_report_is_the_report_without_seed_information(tmp_path):
@@ -104,4 +85,4 @@ def test_a_single_seed_report_is_the_report_without_seed_information(tmp_path):
     assert "over the traced episodes, before/without contact" in section and "seed" not in section
     assert "BoxC (test), episode 0," in section
     sources = [(rows[2], paths[2])]
-    assert f"| FACTR | {_expected_cell(sources, 'train')} | {_expected_cell(sources, 'test')} |" in section
+    assert f"| FACTR | {expected_cell(sources, 'train')} | {expected_cell(sources, 'test')} |" in section

@@ -13,10 +13,8 @@ what the attention values are.
 from __future__ import annotations
 
 import json
-import warnings
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 pytest.importorskip("factr_mujoco")
@@ -26,6 +24,7 @@ import factr_api.experiment as runner  # noqa: E402
 from factr_api.report import EvalResults, write_report  # noqa: E402
 from factr_api.report.attention_figure import FIGURE_NAME  # noqa: E402
 from tests.eval.tiny_experiment import tiny_base  # noqa: E402
+from tests.report.expected_attention import expected_cell  # noqa: E402
 
 pytestmark = pytest.mark.slow  # records, trains and evaluates two methods for three seeds' runs (under a minute)
 
@@ -57,30 +56,6 @@ def _load(paths) -> list:
     return [(EvalResults.load(p), Path(p)) for p in paths]
 
 
-def _num(x: float) -> str:
-    return "—" if np.isnan(x) else f"{x:.2f}"
-
-
-def _expected_cell(sources, set_name: str) -> str:
-    """Recomputed from the trace files beside each results file: per traced episode the mean alpha_F out of / in
-    contact (NaN for a phase it never reached), then the mean over the episodes that reached it."""
-    free, touching = [], []
-    for result, path in sources:
-        for obj in result.objects:
-            for ep in obj.episodes:
-                if obj.set != set_name or not ep.trace:
-                    continue
-                with np.load(path.parent / ep.trace) as data:
-                    att = np.asarray(data["attention_force"], dtype=float)
-                    norm = np.linalg.norm(data["tau_ext"], axis=1)
-                contact = norm > np.median(norm[:5]) + 5.0
-                free.append(att[~contact].mean() if (~contact).any() else np.nan)
-                touching.append(att[contact].mean() if contact.any() else np.nan)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return f"{_num(np.nanmean(free))} / {_num(np.nanmean(touching))} ({len(free)} ep.)"
-
-
 def _section(text: str) -> str:
     return text.split("## Attention to force")[1].split("\n## ")[0]
 
@@ -96,7 +71,7 @@ def test_the_two_seed_report_pools_both_seeds_traces_and_draws_seed_3s_episode(r
         # each seed traced its own episodes, each beside its own results file
         assert all((p.parent / e.trace).is_file() for r, p in sources for o in r.objects for e in o.episodes
                    if e.trace)
-        cells = [_expected_cell(sources, s) for s in ("train", "test")]
+        cells = [expected_cell(sources, s) for s in ("train", "test")]
         assert all(c.endswith("(2 ep.)") for c in cells), cells  # 2 seeds x episode 0 of the set's one object
         assert f"| {label} | {cells[0]} | {cells[1]} |" in section, section
     test_object = next(o.name for o in per_seed["3"][0][0].objects if o.set == "test")
@@ -112,7 +87,7 @@ def test_the_one_seed_run_keeps_the_one_seed_attention_section(runs):
     section = _section(text)
     assert "over the traced episodes, before/without contact" in section and "seed" not in section
     for label, source in zip(["Vision and force", "FACTR"], rows):
-        cells = [_expected_cell([source], s) for s in ("train", "test")]
+        cells = [expected_cell([source], s) for s in ("train", "test")]
         assert all(c.endswith("(1 ep.)") for c in cells), cells
         assert f"| {label} | {cells[0]} | {cells[1]} |" in section
     # the section `factr report` writes from the same results files
