@@ -6,7 +6,7 @@
 #   factr experiment examples/ablation_curriculum.yaml --preset gpu
 #
 # sigma0 is in the operator's units: blur = Gaussian std (pixels / features), downsample = max-pool kernel size.
-# The dataset is shared with examples/experiment_pivot.yaml when both use the same record.root.
+# The dataset is shared with examples/experiment_pivot_regime.yaml (same record.root, camera and preset values).
 #
 # The 21st row is the adaptive scheduler (plugins/curricula/factr_curriculum: sigma decays fast while the force
 # token holds at least `target_attention` of the decoder's cross-attention, and never more slowly than the linear
@@ -32,10 +32,13 @@ base:
       follower: {type: mujoco, arm: panda}
       torque_terms: [{type: gravity}, {type: null_space}, {type: force_feedback}, {type: friction},
                      {type: joint_limits}]
+  # `side`, not `front`: pivot's front camera cannot see the object behind the wall (docs/RESULTS.md, item 6;
+  # the tables made before session 6 used front). The dataset is the one examples/experiment_pivot_regime.yaml
+  # records under the same preset (same root, camera, episodes, fps): pass it with --dataset to share it.
   cameras:
-    - {type: mujoco, name: front, width: 224, height: 224}
+    - {type: mujoco, name: side, width: 224, height: 224}
   teleop: {rate_hz: 500, live: false}
-  record: {root: data/pivot, episodes: 50, fps: 30, object_set: train}
+  record: {root: data/pivot_side, episodes: 50, fps: 30, object_set: train}
   train:
     policy: {type: act, preset: paper, use_force: true}
     steps: 20000
@@ -170,7 +173,7 @@ presets:
     # Without it the ViT trains from scratch, unlike the paper (`factr validate` and the report say so).
   cpu:
     # 20 trainings: on 2 CPU cores this is hours even at this size; run it on a GPU for real numbers.
-    cameras: [{type: mujoco, name: front, width: 96, height: 96}]
+    cameras: [{type: mujoco, name: side, width: 96, height: 96}]
     record.episodes: 20
     record.fps: 10
     train.policy: {type: act, preset: cpu, use_force: true, chunk_size: 10,

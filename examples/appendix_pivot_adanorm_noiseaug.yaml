@@ -30,10 +30,13 @@ base:
       follower: {type: mujoco, arm: panda}
       torque_terms: [{type: gravity}, {type: null_space}, {type: force_feedback}, {type: friction},
                      {type: joint_limits}]
+  # `side`, not `front`: pivot's front camera cannot see the object behind the wall (docs/RESULTS.md, item 6;
+  # the tables made before session 6 used front). The dataset is the one examples/experiment_pivot_regime.yaml
+  # records under the same preset (same root, camera, episodes, fps): pass it with --dataset to share it.
   cameras:
-    - {type: mujoco, name: front, width: 224, height: 224}
+    - {type: mujoco, name: side, width: 224, height: 224}
   teleop: {rate_hz: 500, live: false}
-  record: {root: data/pivot, episodes: 50, fps: 30, object_set: train}
+  record: {root: data/pivot_side, episodes: 50, fps: 30, object_set: train}
   train:
     policy: {type: act, preset: paper, use_force: true}
     steps: 20000
@@ -86,7 +89,7 @@ presets:
     #   --set base.train.policy.vision.pretrained=/path/to/vit_b16.pth
     # Without it the ViT trains from scratch, unlike the paper (`factr validate` and the report say so).
   cpu:
-    cameras: [{type: mujoco, name: front, width: 96, height: 96}]
+    cameras: [{type: mujoco, name: side, width: 96, height: 96}]
     record.episodes: 20
     record.fps: 10
     train.policy: {type: act, preset: cpu, use_force: true, chunk_size: 10,
