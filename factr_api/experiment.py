@@ -215,6 +215,7 @@ class Experiment(Stages):
         """The validated job of one stage for one method (one of its candidates: `candidate`), exits 2 on a bad
         composition."""
         from factr_api.config import apply_overrides, validate_job
+        from factr_api.experiment_overrides import check_presets_apply
 
         data = copy.deepcopy(self.base)
         if method is not None:
@@ -222,6 +223,8 @@ class Experiment(Stages):
             # per-preset method settings (e.g. a shorter curriculum warm-up for the CPU preset's fewer steps)
             data = apply_overrides(data, _overrides(method.presets.get(self.preset)))
         if candidate is not None:  # one setting of the method to choose from
+            check_presets_apply(method.label, self.preset, method.presets.get(self.preset), candidate.name,
+                                candidate.set)
             data = apply_overrides(data, _overrides(candidate.set))
         if method is not None:  # --set methods[LABEL].x=...: the command line's word on this method
             data = apply_overrides(data, self.method_overrides.get(method.label, ()))

@@ -58,3 +58,20 @@ def _label(text: str, labels: Sequence[str]) -> str:
     written = body.split("]", 1)[0] if "]" in body else body.split("=", 1)[0]
     raise ConfigError("--set", f"'{text}': no method labelled '{written}' in this file; its methods are "
                                f"{list(labels)} (write the label exactly, e.g. methods[{labels[0]}].train.steps=50)")
+
+
+def check_presets_apply(label: str, preset: str | None, preset_set: dict | None, candidate: str,
+                        candidate_set: dict | None) -> None:
+    """A method preset key that a candidate's ``set`` replaces wholesale (the candidate sets a block above it,
+    e.g. ``train.curriculum: {...}`` over the preset's ``train.curriculum.scheduler.warmup_steps``) never applies:
+    the layers above put the candidate last. Say so before anything runs rather than train with the file's
+    intention silently lost (a pivot run did, in session 6)."""
+    for key in preset_set or {}:
+        for block in candidate_set or {}:
+            if key.startswith(f"{block}."):
+                raise ConfigError(
+                    f"methods[{label}].presets.{preset}.{key}",
+                    f"never applies: candidate '{candidate}' sets the whole '{block}' block, which replaces it "
+                    f"(a candidate's set is applied after the method's presets); give the candidate dotted keys "
+                    f"below '{block}' (e.g. {block}.<field>: value) so the preset's value survives, or put the "
+                    "value into each candidate")

@@ -202,3 +202,40 @@ methods:
     assert "methods[FACTR].train.curriculum.scheduler.warmup_steps: warm-up of 100 steps" in err
     assert runner.main([str(path), "--validate", "--set", "base.train.steps=50",
                         "--set", "methods[FACTR].train.curriculum.scheduler.warmup_steps=10"]) == 0
+
+
+def test_a_method_preset_that_a_candidate_replaces_is_refused(tmp_path, capsys):
+    """The layers put a candidate's set after the method's preset; a candidate that sets the whole block above a
+    preset key (`train.curriculum: {...}` over `train.curriculum.scheduler.warmup_steps`) silently discards the
+    preset's value. That happened to examples/experiment_pivot_regime.yaml (session 6): refused, exit 2; dotted
+    candidate keys below the block keep the preset's value and validate."""
+    block = tmp_path / "block.yaml"
+    block.write_text(tiny_base() + """
+methods:
+  - label: FACTR
+    presets: {cpu: {train.curriculum.scheduler.warmup_steps: 1}}
+    candidates:
+      - {name: s5, set: {train.curriculum: {operator: {type: blur, space: latent},
+                                            scheduler: {type: linear, sigma0: 5.0, warmup_steps: 2}}}}
+presets: {cpu: {train.log_every: 7}}
+""")
+    assert runner.main([str(block), "--preset", "cpu", "--validate"]) == 2
+    err = " ".join(capsys.readouterr().err.split())
+    assert ("methods[FACTR].presets.cpu.train.curriculum.scheduler.warmup_steps: never applies: candidate 's5' "
+            "sets the whole 'train.curriculum' block") in err and "Traceback" not in err, err
+    assert runner.main([str(block), "--validate"]) == 0  # without the preset nothing is lost
+    dotted = tmp_path / "dotted.yaml"
+    dotted.write_text(tiny_base() + """
+methods:
+  - label: FACTR
+    set: {train.curriculum: {operator: {type: blur, space: latent},
+                             scheduler: {type: linear, sigma0: 5.0, warmup_steps: 100}}}
+    presets: {cpu: {train.curriculum.scheduler.warmup_steps: 1}}
+    candidates:
+      - {name: s2, set: {train.curriculum.scheduler.sigma0: 2.0}}
+presets: {cpu: {train.log_every: 7}}
+""")
+    exp = build(str(dotted), "cpu", [])
+    method = exp.method("FACTR")
+    scheduler = exp.train_job(method, method.candidates[0]).train.curriculum.scheduler
+    assert (scheduler.sigma0, scheduler.warmup_steps) == (2.0, 1)  # the candidate's sigma0, the preset's warm-up
