@@ -154,7 +154,7 @@ def run_plan(exp, tasks: list[Task], workers_setting, console) -> PlanOutcome:
     spent_cpu: list[float] = []  # this run's own CPU seconds per task (a reused stage: its reuse check)
 
     def done(task: Task, result, seconds: float, cpu_s: float) -> None:
-        name, took = task.info["timing"], getattr(result, "time", None)
+        name, took = task.info["timing"], result.time  # every task returns a StageResult (_timed_stage)
         spent_cpu.append(cpu_s)
         if took is None:  # a stage that measured nothing itself: the task's time as run_tasks saw it
             took = StageTime(seconds, cpu_s)
@@ -167,7 +167,7 @@ def run_plan(exp, tasks: list[Task], workers_setting, console) -> PlanOutcome:
         if n > 1:
             what = escape(task.info["what"])
             console.print(f"[{time.perf_counter() - t_start:6.0f} s] done   {what} in {seconds:.0f} s"
-                          + (" (reused)" if took.reused else "") + _summary(task, _value(result)),
+                          + (" (reused)" if took.reused else "") + _summary(task, result.value),
                           highlight=False)
 
     def here(task: Task):
@@ -176,7 +176,7 @@ def run_plan(exp, tasks: list[Task], workers_setting, console) -> PlanOutcome:
 
     threads = int(os.environ["OMP_NUM_THREADS"]) if os.environ.get("OMP_NUM_THREADS", "").isdigit() else None
     results = run_tasks(tasks, n, threads=threads, on_start=started, on_done=done, run_here=here)
-    outcome.results = {key: _value(result) for key, result in results.items()}
+    outcome.results = {key: result.value for key, result in results.items()}
     order = [t.info["timing"] for t in tasks]  # the report lists stages in the serial order, not as they ended
     outcome.timings = {k: outcome.timings[k] for k in order if k in outcome.timings}
     outcome.cpu = {k: outcome.cpu[k] for k in order if k in outcome.cpu}
@@ -186,13 +186,6 @@ def run_plan(exp, tasks: list[Task], workers_setting, console) -> PlanOutcome:
     outcome.timings[total] = round(time.perf_counter() - t_start, 1)
     outcome.cpu[total] = round(sum(spent_cpu), 1)
     return outcome
-
-
-def _value(result):
-    """A stage task's value (what `run_stage` returned) from its `StageResult`."""
-    from factr_api.experiment_stages import StageResult
-
-    return result.value if isinstance(result, StageResult) else result
 
 
 def _summary(task: Task, result) -> str:
