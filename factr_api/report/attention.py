@@ -91,24 +91,18 @@ def summarise_pooled(sources: Sequence[tuple[EvalResults, str | Path]], contact_
 
 def summarise_all(results: Sequence[EvalResults], paths: Sequence[str | Path],
                   contact_nm: float = CONTACT_NM):
-    """[(label, summary)] for the results that recorded attention."""
-    rows = []
-    for r, p in zip(results, paths):
-        summary = summarise(r, p, contact_nm)
-        if summary:
-            rows.append((r.label, summary))
-    return rows
+    """[(label, summary)] for the results that recorded attention (one run: `summarise_seeds` of one seed)."""
+    return summarise_seeds([(results, paths)], contact_nm)
 
 
 def summarise_seeds(seeds: Sequence[tuple[Sequence[EvalResults], Sequence[str | Path]]],
                     contact_nm: float = CONTACT_NM):
-    """[(label, summary)] like `summarise_all`, pooling row i of every seed's (rows, results paths) — the same
-    method in every seed — with `summarise_pooled`; labels are the first seed's."""
-    if not seeds:
-        return []
+    """[(label, summary)] for the methods that recorded attention, pooling row i of every seed's (rows, results
+    paths) — the same method in every seed — with `summarise_pooled`; labels are the first seed's. Rows without
+    a results path are left out."""
     rows = []
-    for i, first in enumerate(seeds[0][0]):
-        summary = summarise_pooled([(seed_rows[i], seed_paths[i]) for seed_rows, seed_paths in seeds], contact_nm)
+    for per_method in zip(*(zip(seed_rows, seed_paths) for seed_rows, seed_paths in seeds)):
+        summary = summarise_pooled(per_method, contact_nm)
         if summary:
-            rows.append((first.label, summary))
+            rows.append((per_method[0][0].label, summary))
     return rows

@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 from typing import Optional, Sequence
 
-from factr_api.report.attention import CONTACT_NM, summarise_all, summarise_seeds
+from factr_api.report.attention import CONTACT_NM, summarise_seeds
 from factr_api.report.attention_figure import FIGURE_NAME, write_attention_compare
 from factr_api.report.plots import load_trace, plot_episode, plot_success
 from factr_api.report.results import EvalResults
@@ -81,13 +81,12 @@ def _tables(results, sets) -> list[str]:
 
 def _attention(results, results_paths, sets, out_dir: Path, plots: bool, seed_results) -> list[str]:
     pooled = len(seed_results) > 1
-    if pooled:
-        rows = summarise_seeds([(seed_rows, seed_paths) for _, seed_rows, seed_paths in seed_results])
-        over = ("the traced episodes of every seed (seeds "
-                f"{', '.join(str(seed) for seed, _, _ in seed_results)}, pooled: each episode counts once)")
-    else:
-        rows = summarise_all(results, results_paths)
-        over = "the traced episodes"
+    sources = [(seed_rows, seed_paths) for _, seed_rows, seed_paths in seed_results] if pooled else \
+        [(results, results_paths)]
+    rows = summarise_seeds(sources)
+    over = ("the traced episodes of every seed (seeds "
+            f"{', '.join(str(seed) for seed, _, _ in seed_results)}, pooled: each episode counts once)"
+            if pooled else "the traced episodes")
     if not rows:
         if plots:  # no figure either: drop one an earlier report left here
             (out_dir / FIGURE_NAME).unlink(missing_ok=True)
