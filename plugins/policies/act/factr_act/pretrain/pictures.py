@@ -50,11 +50,19 @@ def load_mae(weights: Path, trained: bool = True):
     from factr_act.pretrain.mae import MaeViT
 
     blob = safe_torch_load(weights, "pretrain weights")
-    torch.manual_seed(int(blob["config"].get("seed", 0)))
-    model = MaeViT(MaeModelConfig(**blob["config"]["model"]), blob["config"]["image_size"])
+    with torch.random.fork_rng():  # the run's seeded initialisation, without touching the caller's generator
+        torch.manual_seed(int(blob["config"].get("seed", 0)))
+        model = MaeViT(MaeModelConfig(**blob["config"]["model"]), blob["config"]["image_size"])
     if trained:
         model.load_mae_state_dict(blob["model"])
     return model.eval()
+
+
+def _images01(images_u8):
+    """(N, H, W, 3) uint8 -> (N, 3, H, W) float 0..1, what MaeViT takes."""
+    import torch
+
+    return torch.from_numpy(images_u8).permute(0, 3, 1, 2).float() / 255.0
 
 
 def heldout_loss(weights: Path, images_u8, trained: bool = True, seed: int = 0, batch: int = 64) -> float:
@@ -64,7 +72,7 @@ def heldout_loss(weights: Path, images_u8, trained: bool = True, seed: int = 0, 
     import torch
 
     model = load_mae(weights, trained)
-    x = torch.from_numpy(images_u8).permute(0, 3, 1, 2).float() / 255.0
+    x = _images01(images_u8)
     generator = torch.Generator().manual_seed(seed)
     total, count = 0.0, 0
     with torch.no_grad():
@@ -83,7 +91,7 @@ def reconstruction_figure(weights: Path, images_u8, out: Path, seed: int = 0) ->
     import torch
 
     model = load_mae(weights)
-    x = torch.from_numpy(images_u8).permute(0, 3, 1, 2).float() / 255.0
+    x = _images01(images_u8)
     masked, recon = model.reconstruct(x, torch.Generator().manual_seed(seed))
     n = len(x)
     fig, axes = plt.subplots(3, n, figsize=(1.6 * n, 5.0), dpi=110)
