@@ -87,7 +87,14 @@ evals:
   - name: main
     title: Success per object (train, appearance shift, geometry shift)
     set: {}
-tables: {main: [success, rates]}
+  - name: scene_shift
+    # the stronger shift (docs/RESULTS.md): the same checkpoints in randomised scenes, never seen in training:
+    # lights, table colour and texture, visual-only distractors (no camera motion), seeded per episode
+    title: Success in randomised scenes (train and appearance-shifted objects)
+    set: {task.randomize: {seed: 0, light_intensity: 0.6, light_position_m: 0.5, table_colour: 0.8,
+                           table_textures: true, distractors: 4},
+          eval.object_sets: [train, test_appearance]}
+tables: {main: [success, rates], scene_shift: [success, rates]}
 presets:
   gpu:
     train.device: cuda
